@@ -1,0 +1,344 @@
+"""ROS 2 node ``puma_sim``: the simulated AT2 arm, standing in for the hardware driver.
+
+It publishes what the robot would measure, /joint_states (quantized positions, a velocity
+differenced from them, the applied effort), and applies /effort_controller/commands with a
+zero-order hold over the physics substeps of each control period. The true state goes to
+/puma_sim/ground_truth only, for diagnostics and experiments.
+
+Modes
+-----
+lockstep (default)
+    After publishing state k the simulator waits for a command and steps only when one
+    arrives, so the closed loop runs as fast as both processes allow and every run is
+    identical. Simulated time is published on /clock. If no command arrives within
+    ``lockstep_resend_timeout`` s of wall time (a lost message or a restarted controller), the
+    state is published again, unchanged, and the resend is counted and logged.
+realtime
+    Paced by the wall clock at ``rate`` Hz, like hardware: each period applies the newest
+    command; when none has arrived for ``command_timeout`` s the torque is zero (counted,
+    logged).
+
+Before the first command the arm is held at rest by a brake (``hold_at_start``), and the
+effort it reports is the torque that holds it there (gravity), as a robot that a previous
+controller held would report; the controller can seed its time-delay estimate with it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import threading
+import time
+
+import numpy as np
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from tde_msgs.msg import GroundTruth
+from tde_msgs.srv import ResetSimulation
+
+from .model import PumaModel, RobotParams
+
+__all__ = ['PumaSimNode', 'main']
+
+_MODES = ('lockstep', 'realtime')
+_ROBOT_DESCRIPTIONS = {
+    'substep': 'Physics step, s; must divide the control period.',
+    'gravity': 'Gravitational acceleration, m/s^2.',
+    'payload_mass': 'Mass of the payload at the forearm tip, kg.',
+    'armature': 'Reflected rotor inertia Jm N^2 per joint, kg m^2.',
+    'viscous': 'Viscous friction per joint, N m s/rad.',
+    'coulomb': 'Coulomb (kinetic) friction per joint, N m.',
+    'stiction': 'Breakaway (static) friction per joint, N m; >= coulomb.',
+    'stribeck_velocity': 'Stribeck velocity, rad/s.',
+    'friction_enabled': 'Coulomb, Stribeck and stiction on (viscous friction stays).',
+    'effort_limits': 'Joint torque limits, N m: commands are clipped to them.',
+    'encoder_resolution': 'Joint position resolution, rad per count.',
+    'position_lower': 'Lower joint limits, rad.',
+    'position_upper': 'Upper joint limits, rad.',
+}
+_NODE_PARAMETERS = {
+    'mode': ('lockstep', 'lockstep (deterministic, as fast as possible) or realtime.'),
+    'rate': (500.0, 'Control rate, Hz: one joint state per period.'),
+    'initial_positions': ([0.0, 0.0, 0.0], 'Joint positions at start and reset, rad.'),
+    'm_bar': ([0.789, 0.713, 0.357],
+              'M-bar for the ground-truth stability measure ||I - M^-1 Mbar||, kg m^2.'),
+    'command_timeout': (0.01, 'realtime: a command older than this, s, means zero torque.'),
+    'lockstep_resend_timeout': (1.0, 'lockstep: re-send the state after this wall time, s, '
+                                     'without a command.'),
+    'hold_at_start': (True, 'Hold the arm at rest (brake) until the first command.'),
+}
+
+
+def _as_param(value):
+    return list(value) if isinstance(value, tuple) else value
+
+
+class PumaSimNode(Node):
+    """Simulator node around :class:`~puma_sim_bridge.model.PumaModel`."""
+
+    def __init__(self, **kwargs):
+        super().__init__('puma_sim', **kwargs)
+        defaults = RobotParams()
+        for f in dataclasses.fields(RobotParams):
+            self.declare_parameter(f.name, _as_param(getattr(defaults, f.name)),
+                                   ParameterDescriptor(description=_ROBOT_DESCRIPTIONS[f.name],
+                                                       read_only=True))
+        for name, (default, description) in _NODE_PARAMETERS.items():
+            self.declare_parameter(name, default,
+                                   ParameterDescriptor(description=description, read_only=True))
+        values = {}
+        for f in dataclasses.fields(RobotParams):
+            v = self.get_parameter(f.name).value
+            values[f.name] = tuple(float(x) for x in v) if isinstance(v, (list, tuple)) \
+                else (v if isinstance(v, bool) else float(v))
+        params = RobotParams(**values)
+        params.validate()
+        p = {name: self.get_parameter(name).value for name in _NODE_PARAMETERS}
+        if p['mode'] not in _MODES:
+            raise ValueError(f'mode = {p["mode"]!r}: choose one of {", ".join(_MODES)}')
+        if not (math.isfinite(p['rate']) and p['rate'] > 0.0):
+            raise ValueError(f'rate = {p["rate"]}: must be > 0 Hz')
+        self._period = 1.0 / p['rate']
+        self._n_sub = round(self._period / params.substep)
+        if self._n_sub < 1 or abs(self._n_sub * params.substep - self._period) > 1e-12:
+            raise ValueError(f'substep = {params.substep} s does not divide the control '
+                             f'period {self._period} s')
+        self._mode = p['mode']
+        self._m_bar = tuple(float(x) for x in p['m_bar'])
+        self._command_timeout = float(p['command_timeout'])
+        self._resend_timeout = float(p['lockstep_resend_timeout'])
+        self._hold_at_start = bool(p['hold_at_start'])
+
+        self._model = PumaModel(params)
+        self._names = list(self._model.joint_names)
+        n = len(self._names)
+        if len(self._m_bar) != n or len(p['initial_positions']) != n:
+            raise ValueError(f'm_bar and initial_positions need {n} values')
+        self._lock = threading.Lock()  # the model is stepped by one thread at a time
+        self._tau = np.zeros(n)
+        self.steps = 0
+        self.rejected = 0
+        self.timeouts = 0
+        self.resends = 0
+        self._reset_state(tuple(float(x) for x in p['initial_positions']), None)
+
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        self._js_pub = self.create_publisher(JointState, '/joint_states', qos)
+        self._clock_pub = self.create_publisher(Clock, '/clock', QoSProfile(depth=10))
+        self._gt_pub = self.create_publisher(GroundTruth, '~/ground_truth', QoSProfile(depth=100))
+        self._cmd_sub = self.create_subscription(
+            Float64MultiArray, '/effort_controller/commands', self._on_command, qos)
+        self.create_service(ResetSimulation, '~/reset', self._on_reset)
+        self._js = JointState()
+        self._js.name = self._names
+        self._gt = GroundTruth()
+        self._gt.joint_names = self._names
+        self._clock = Clock()
+        self._last_cmd_wall = -math.inf  # wall time of the last valid command
+        self._running = True
+        if self._mode == 'lockstep':
+            self._timer = self.create_timer(0.05, self._lockstep_watch)
+            self._thread = None
+        else:
+            self._thread = threading.Thread(target=self._realtime_loop, daemon=True)
+            self._thread.start()
+        self.get_logger().info(
+            f'{self._mode} mode, {p["rate"]} Hz, {self._n_sub} substeps of {params.substep} s, '
+            f'payload {self._model.payload_mass} kg, friction '
+            f'{"on" if params.friction_enabled else "off"}')
+
+    # -- state ------------------------------------------------------------------------------
+
+    def _reset_state(self, q0, payload) -> None:
+        with self._lock:
+            self._model.reset(q0, payload)
+            self._k = 0
+            self._q_meas_prev = self._model.measured_position()
+            self._held = self._hold_at_start
+            self._published_k = -1
+            self._awaiting = True
+
+    def _sim_time(self) -> tuple[int, int]:
+        ns = self._k * round(self._period * 1e9)
+        return ns // 1_000_000_000, ns % 1_000_000_000
+
+    def _publish(self) -> None:
+        """Publish joint state, clock and ground truth of the current step."""
+        m = self._model
+        q_meas = m.measured_position()
+        velocity = (q_meas - self._q_meas_prev) / self._period if self._k > 0 else \
+            np.zeros_like(q_meas)
+        effort = m.bias_torque() if self._held else m.applied_torque()
+        sec, nanosec = self._sim_time()
+        self._clock.clock.sec = sec
+        self._clock.clock.nanosec = nanosec
+        self._clock_pub.publish(self._clock)
+        js = self._js
+        js.header.stamp.sec = sec
+        js.header.stamp.nanosec = nanosec
+        js.position = q_meas
+        js.velocity = velocity
+        js.effort = effort
+        self._js_pub.publish(js)
+        gt = self._gt
+        gt.header.stamp = js.header.stamp
+        gt.position = m.true_position()
+        gt.velocity = m.true_velocity()
+        gt.friction_torque = m.friction_torque()
+        gt.applied_effort = effort
+        gt.payload_mass = float(m.payload_mass)
+        gt.stability_measure = float(m.stability_measure(self._m_bar))
+        self._gt_pub.publish(gt)
+        self._published_k = self._k
+
+    def _advance(self, tau: np.ndarray | None) -> None:
+        """Step one control period with a zero-order hold of ``tau``.
+
+        ``tau`` None means no command yet: a held arm stays braked while time passes.
+        """
+        m = self._model
+        self._q_meas_prev = m.measured_position()
+        if tau is not None:
+            self._held = False
+            m.advance(tau, self._n_sub)
+        elif not self._held:
+            m.advance(np.zeros(len(self._names)), self._n_sub)
+        self._k += 1
+        self.steps += 1
+
+    # -- commands ---------------------------------------------------------------------------
+
+    def _valid_command(self, msg: Float64MultiArray) -> np.ndarray | None:
+        data = np.asarray(msg.data, dtype=float)
+        if data.shape != (len(self._names),):
+            reason = f'expected {len(self._names)} efforts, got {data.size}'
+        elif not np.isfinite(data).all():
+            reason = 'non-finite effort'
+        else:
+            return data
+        self.rejected += 1
+        self.get_logger().warn(f'command rejected ({reason}); not applied',
+                               throttle_duration_sec=1.0)
+        return None
+
+    def _on_command(self, msg: Float64MultiArray) -> None:
+        tau = self._valid_command(msg)
+        if tau is None:
+            return
+        self._last_cmd_wall = time.monotonic()
+        if self._mode == 'realtime':
+            self._tau = tau
+            return
+        with self._lock:
+            if not self._running:
+                return
+            self._tau = tau
+            self._advance(tau)
+            self._publish()
+
+    def _lockstep_watch(self) -> None:
+        with self._lock:
+            if self._published_k < 0:
+                # Publish the first state once somebody listens and somebody commands.
+                if self._js_pub.get_subscription_count() > 0 and \
+                        self._cmd_sub.get_publisher_count() > 0:
+                    self._publish()
+                    self._last_cmd_wall = time.monotonic()
+                return
+            if time.monotonic() - self._last_cmd_wall > self._resend_timeout:
+                self.resends += 1
+                self.get_logger().warn(
+                    f'no command for {self._resend_timeout} s at step {self._k}: re-sending '
+                    f'the state (resend {self.resends})', throttle_duration_sec=5.0)
+                self._publish()
+                self._last_cmd_wall = time.monotonic()
+
+    def _realtime_loop(self) -> None:
+        next_wall = time.monotonic()
+        while self._running and rclpy.ok():
+            with self._lock:
+                self._publish()
+            next_wall += self._period
+            delay = next_wall - time.monotonic()
+            if delay > 0.0:
+                time.sleep(delay)
+            else:
+                next_wall = time.monotonic()  # overran: do not catch up in a burst
+            with self._lock:
+                fresh = time.monotonic() - self._last_cmd_wall <= self._command_timeout
+                if self._held and not fresh:
+                    self._advance(None)  # still braked, waiting for the first command
+                    continue
+                if not fresh:
+                    self.timeouts += 1
+                    self.get_logger().warn(
+                        f'no command for {self._command_timeout} s: zero torque '
+                        f'({self.timeouts} periods so far)', throttle_duration_sec=1.0)
+                    self._tau = np.zeros(len(self._names))
+                self._advance(self._tau)
+
+    # -- service ----------------------------------------------------------------------------
+
+    def _on_reset(self, request, response):
+        q0 = tuple(request.initial_positions) or (0.0,) * len(self._names)
+        payload = None if request.payload_mass < 0.0 else float(request.payload_mass)
+        lower, upper = self._model.params.position_lower, self._model.params.position_upper
+        if len(q0) != len(self._names) or not all(math.isfinite(x) for x in q0) or \
+                not all(lo <= x <= hi for x, lo, hi in zip(q0, lower, upper)):
+            response.success = False
+            response.message = (f'initial_positions must be {len(self._names)} finite values '
+                                f'inside the joint limits {list(zip(lower, upper))}')
+            return response
+        if payload is not None and not (math.isfinite(payload) and payload <= 10.0):
+            response.success = False
+            response.message = 'payload_mass must be finite, 0..10 kg (negative keeps it)'
+            return response
+        self._reset_state(q0, payload)
+        with self._lock:
+            self._publish()
+            self._last_cmd_wall = time.monotonic()
+        response.success = True
+        response.message = f'reset to {list(q0)} rad, payload {self._model.payload_mass} kg'
+        self.get_logger().info(response.message)
+        return response
+
+    def destroy_node(self):
+        """Stop the real-time thread before the node goes away."""
+        self._running = False
+        if self._thread is not None:
+            self._thread.join(timeout=1.0)
+        self.get_logger().info(
+            f'stopped after {self.steps} steps: {self.rejected} commands rejected, '
+            f'{self.timeouts} timeouts, {self.resends} lockstep resends')
+        self._model.close()
+        return super().destroy_node()
+
+
+def main(args=None) -> None:
+    """Run the simulator node until shut down."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = PumaSimNode()
+        executor = MultiThreadedExecutor(num_threads=2) if node._mode == 'realtime' else None
+        if executor is None:
+            rclpy.spin(node)
+        else:
+            executor.add_node(node)
+            executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

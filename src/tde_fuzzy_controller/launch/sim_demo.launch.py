@@ -1,0 +1,29 @@
+"""Simulated AT2 and the TDE controller in lockstep: ``law:=tdc`` selects the law."""
+
+import os
+
+from ament_index_python.packages import get_package_share_directory
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node
+
+
+def generate_launch_description():
+    """Launch puma_sim and tde_fuzzy_controller with their YAML parameters."""
+    controller_yaml = os.path.join(
+        get_package_share_directory('tde_fuzzy_controller'), 'config', 'controller.yaml')
+    simulator_yaml = os.path.join(
+        get_package_share_directory('puma_sim_bridge'), 'config', 'simulator.yaml')
+    law = LaunchConfiguration('law')
+    mode = LaunchConfiguration('mode')
+    return LaunchDescription([
+        DeclareLaunchArgument('law', default_value='tdc', description='Control law.'),
+        DeclareLaunchArgument('mode', default_value='lockstep',
+                              description='Simulator mode: lockstep or realtime.'),
+        Node(package='puma_sim_bridge', executable='sim', name='puma_sim', output='screen',
+             parameters=[simulator_yaml, {'mode': mode}]),
+        Node(package='tde_fuzzy_controller', executable='controller',
+             name='tde_fuzzy_controller', output='screen',
+             parameters=[controller_yaml, {'law': law}]),
+    ])

@@ -1,0 +1,33 @@
+"""Package set-up of tde_fuzzy_controller (ament_python)."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'tde_fuzzy_controller'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='TDE-Fuzzy developers',
+    maintainer_email='dev@tde-fuzzy.example',
+    description='Model-free TDE control of robot arms in torque mode: TDC and the TDE-Fuzzy '
+                'controller with its comparison laws.',
+    license='Apache-2.0',
+    extras_require={'test': ['pytest']},
+    entry_points={
+        'console_scripts': [
+            'controller = tde_fuzzy_controller.node:main',
+            'demo = tde_fuzzy_controller.demo:main',
+        ],
+    },
+)

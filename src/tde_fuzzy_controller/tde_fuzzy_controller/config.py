@@ -1,0 +1,82 @@
+"""Validated, immutable configuration of the controller core.
+
+A :class:`ControllerConfig` is built from parameters, validated once, and then handed to the
+core in one assignment; the control step only reads it. ``validate()`` raises ValueError with
+a message that names the parameter, so a node can pass the reason back to ``ros2 param set``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+from typing import Sequence
+
+from .trajectory import ProfileConfig
+
+__all__ = ['LAWS', 'ControllerConfig']
+
+#: Control laws the core implements, by the name of the ``law`` parameter.
+LAWS = ('tdc',)
+
+PAPER_M_BAR = (0.789, 0.713, 0.357)
+
+
+def _check_vector(name: str, values: Sequence[float], n: int, *, positive: bool,
+                  allow_zero: bool = True) -> None:
+    if len(values) != n:
+        raise ValueError(f'{name}: expected {n} values (one per joint), got {len(values)}')
+    for i, v in enumerate(values):
+        if not math.isfinite(v):
+            raise ValueError(f'{name}[{i}] = {v}: must be finite')
+        if positive and (v < 0.0 or (v == 0.0 and not allow_zero)):
+            bound = '>= 0' if allow_zero else '> 0'
+            raise ValueError(f'{name}[{i}] = {v}: must be {bound}')
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Everything the model-free controller needs, per joint.
+
+    Attributes
+    ----------
+    joints : tuple of str
+        Joint names; the order of every per-joint array and of the published efforts.
+    law : str
+        One of :data:`LAWS`.
+    kp, kd : tuple of float
+        Gains of the desired error dynamics e'' + KD e' + KP e = 0 (1/s^2, 1/s).
+    m_bar : tuple of float
+        Diagonal of the constant inertia estimate M-bar, kg m^2.
+    effort_limits : tuple of float
+        Symmetric torque limits, N m; every published effort is clipped to them.
+    trajectory : ProfileConfig
+        The built-in reference.
+    """
+
+    joints: tuple[str, ...] = ('waist', 'shoulder', 'elbow')
+    law: str = 'tdc'
+    kp: tuple[float, ...] = (100.0, 100.0, 100.0)
+    kd: tuple[float, ...] = (20.0, 20.0, 20.0)
+    m_bar: tuple[float, ...] = PAPER_M_BAR
+    effort_limits: tuple[float, ...] = (76.0, 76.0, 38.0)
+    trajectory: ProfileConfig = field(default_factory=ProfileConfig)
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return len(self.joints)
+
+    def validate(self) -> None:
+        """Raise ValueError naming the first invalid parameter."""
+        n = self.n
+        if n == 0:
+            raise ValueError('joints: needs at least one joint name')
+        if len(set(self.joints)) != n or not all(self.joints):
+            raise ValueError(f'joints: names must be non-empty and unique, got {self.joints}')
+        if self.law not in LAWS:
+            raise ValueError(f'law: unknown law {self.law!r}; choose one of {", ".join(LAWS)}')
+        _check_vector('kp', self.kp, n, positive=True)
+        _check_vector('kd', self.kd, n, positive=True)
+        _check_vector('m_bar', self.m_bar, n, positive=True, allow_zero=False)
+        _check_vector('effort_limits', self.effort_limits, n, positive=True, allow_zero=False)
+        self.trajectory.validate()

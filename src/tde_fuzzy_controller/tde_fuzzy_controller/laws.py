@@ -1,0 +1,128 @@
+"""Time-delay-estimation control laws, ROS-free.
+
+Every law of the paper has the form of eq. (17)::
+
+    tau = [tau(t-L) - Mbar ddq(t-L)]            TDE part: cancels the unknown dynamics
+        + Mbar (ddq_d + KD de + KP e)           injection of the desired error dynamics
+        + Mbar K c(s)                           compensator on the integral sliding variable
+
+and the laws differ only in the compensator c. Plain TDC (Hsia, eq. 9) has c = 0. The
+controller sees only joint positions, its own past torques and its parameters: no model.
+
+Measured signals come from the position samples alone: dq by a backward difference and the
+past acceleration ddq(t-L) by eq. (18), the central second difference, written for unequal
+sample intervals so that a late sample does not corrupt the estimate.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from .config import ControllerConfig
+
+__all__ = ['TdeController']
+
+
+class TdeController:
+    """Stateful TDE controller: build once, ``reset`` at activation, then ``step``.
+
+    After each step the parts of the torque and the signals behind them are available as
+    attributes (arrays of one value per joint, overwritten in place by the next step):
+    ``e``, ``de`` (rad, rad/s), ``dq``, ``ddq_prev`` (rad/s, rad/s^2), ``s`` (rad/s),
+    ``tde``, ``injection``, ``compensator``, ``effort_unsaturated``, ``effort`` (N m) and
+    ``saturated`` (bool).
+    """
+
+    def __init__(self, config: ControllerConfig):
+        config.validate()
+        n = config.n
+        self.config = config
+        self._q1 = np.zeros(n)       # q at t - L
+        self._q2 = np.zeros(n)       # q at t - 2L
+        self._dt1 = 0.0              # interval between t - 2L and t - L, s
+        self._tau1 = np.zeros(n)     # torque commanded at t - L
+        self._e0 = np.zeros(n)       # e and de at activation: s(0) = 0
+        self._de0 = np.zeros(n)
+        self._e_int = np.zeros(n)    # integral of e, rad s
+        self._e1 = np.zeros(n)       # e at t - L, for the trapezoidal integral
+        self._fresh = True
+        self.e = np.zeros(n)
+        self.de = np.zeros(n)
+        self.dq = np.zeros(n)
+        self.ddq_prev = np.zeros(n)
+        self.s = np.zeros(n)
+        self.tde = np.zeros(n)
+        self.injection = np.zeros(n)
+        self.compensator = np.zeros(n)
+        self.effort_unsaturated = np.zeros(n)
+        self.effort = np.zeros(n)
+        self.saturated = np.zeros(n, dtype=bool)
+        self._tmp = np.zeros(n)
+
+    def reset(self, q0: Sequence[float], tau0: Sequence[float] | None = None) -> None:
+        """Activate at rest at ``q0`` (rad) with ``tau0`` (N m) as the torque of t - L.
+
+        The arm is assumed at rest: the position history is filled with ``q0``, so the first
+        velocity and past acceleration are zero. ``tau0`` seeds the TDE: the torque that
+        holds the arm there (for example the effort the robot reports) makes the first TDE
+        estimate exact; zero makes the arm sag under gravity until the TDE catches up.
+        """
+        self._q1[:] = q0
+        self._q2[:] = q0
+        self._dt1 = 0.0
+        self._tau1[:] = 0.0 if tau0 is None else tau0
+        self._e_int[:] = 0.0
+        self._fresh = True
+
+    def step(self, q: np.ndarray, dt: float, q_d: np.ndarray, dq_d: np.ndarray,
+             ddq_d: np.ndarray) -> np.ndarray:
+        """Compute the torque for the sample ``q`` (rad) taken ``dt`` s after the previous one.
+
+        ``q_d``, ``dq_d``, ``ddq_d`` are the reference at this sample. Returns ``effort``
+        (N m, clipped to the effort limits); the array is owned by the controller.
+        """
+        cfg = self.config
+        kp = cfg.kp
+        kd = cfg.kd
+        m_bar = cfg.m_bar
+        dt1 = self._dt1 if self._dt1 > 0.0 else dt
+        # Backward-difference velocity and eq. (18) at t - L on unequal intervals.
+        np.subtract(q, self._q1, out=self.dq)
+        self.dq /= dt
+        np.subtract(self._q1, self._q2, out=self._tmp)
+        self._tmp /= dt1
+        np.subtract(self.dq, self._tmp, out=self.ddq_prev)
+        self.ddq_prev *= 2.0 / (dt + dt1)
+
+        np.subtract(q_d, q, out=self.e)
+        np.subtract(dq_d, self.dq, out=self.de)
+        if self._fresh:
+            self._e0[:] = self.e
+            self._de0[:] = self.de
+            self._e1[:] = self.e
+            self._fresh = False
+        # s of eq. (14) integrated in closed form, without differentiating de again:
+        # s = de - de(0) + KD (e - e(0)) + KP * integral(e).
+        self._e_int += 0.5 * dt * (self.e + self._e1)
+        self.s[:] = self.de - self._de0 + kd * (self.e - self._e0) + kp * self._e_int
+
+        np.multiply(m_bar, self.ddq_prev, out=self.tde)
+        np.subtract(self._tau1, self.tde, out=self.tde)
+        self.injection[:] = m_bar * (ddq_d + kd * self.de + kp * self.e)
+        self.compensator[:] = 0.0
+        np.add(self.tde, self.injection, out=self.effort_unsaturated)
+        self.effort_unsaturated += self.compensator
+
+        limits = cfg.effort_limits
+        np.clip(self.effort_unsaturated, np.negative(limits), limits, out=self.effort)
+        np.not_equal(self.effort, self.effort_unsaturated, out=self.saturated)
+
+        self._q2[:] = self._q1
+        self._q1[:] = q
+        self._dt1 = dt
+        self._e1[:] = self.e
+        # The TDE needs the torque that really acted, so it remembers the clipped one.
+        self._tau1[:] = self.effort
+        return self.effort
