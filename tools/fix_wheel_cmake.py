@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Repair the include folders that the ROS 2 Jazzy PyPI wheels export to CMake.
+"""
+Repair the include folders that the ROS 2 Jazzy PyPI wheels export to CMake.
 
 The wheels were built in a container whose Python lived under /opt/python, and their
 ``*__rosidl_generator_pyExport.cmake`` files name that machine's Python and numpy include

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Print the pinned requirements of the current environment, for requirements.txt.
+"""
+Print the pinned requirements of the current environment, for requirements.txt.
 
 ``pip freeze`` also lists the egg-info folders that the ROS wheels carry inside them
 (``rclpy==7.1.5``, ``std_msgs==5.3.6``, ...): those are not distributions on PyPI, and a pin of

@@ -1,4 +1,5 @@
-"""ROS 2 node ``puma_sim``: the simulated AT2 arm, standing in for the hardware driver.
+"""
+ROS 2 node ``puma_sim``: the simulated AT2 arm, standing in for the hardware driver.
 
 It publishes what the robot would measure, /joint_states (quantized positions, a velocity
 differenced from them, the applied effort), and applies /effort_controller/commands with a
@@ -198,7 +199,8 @@ class PumaSimNode(Node):
         self._published_k = self._k
 
     def _advance(self, tau: np.ndarray | None) -> None:
-        """Step one control period with a zero-order hold of ``tau``.
+        """
+        Step one control period with a zero-order hold of ``tau``.
 
         ``tau`` None means no command yet: a held arm stays braked while time passes.
         """

@@ -1,4 +1,5 @@
-"""Run the simulator and the controller as separate processes and collect the run.
+"""
+Run the simulator and the controller as separate processes and collect the run.
 
 Used by the ``demo`` executable, the system tests and the benchmarks. The two nodes are
 started from their installed console scripts (the same ones ``ros2 run`` starts), isolated on
@@ -53,12 +54,12 @@ class RunResult:
 
     @property
     def duration(self) -> float:
-        """Simulated time covered, s."""
+        """Return the simulated time covered, s."""
         return float(self.t[-1] - self.t[0]) if len(self.t) > 1 else 0.0
 
     @property
     def real_time_factor(self) -> float:
-        """Simulated seconds per wall second."""
+        """Return simulated seconds per wall second."""
         return self.duration / self.wall_time if self.wall_time > 0 else float('nan')
 
     def rms_error_deg(self) -> np.ndarray:
@@ -98,7 +99,8 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
                     controller_params: Mapping[str, object] | None = None,
                     domain_id: int | None = None, wall_timeout: float = 600.0,
                     log_dir: str | None = None) -> RunResult:
-    """Run simulator and controller in lockstep for ``duration`` s of simulated time.
+    """
+    Run simulator and controller in lockstep for ``duration`` s of simulated time.
 
     ``sim_params`` and ``controller_params`` override the installed config YAMLs. Raises
     RuntimeError (with both processes' logs) when a process dies or the run does not reach
@@ -215,4 +217,3 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
                      true_error=true_err, stability_measure=stab,
                      wall_time=last_wall[0] - first_wall[0],
                      startup_time=first_wall[0] - started, logs=texts)
-

@@ -1,4 +1,5 @@
-"""Validated, immutable configuration of the controller core.
+"""
+Validated, immutable configuration of the controller core.
 
 A :class:`ControllerConfig` is built from parameters, validated once, and then handed to the
 core in one assignment; the control step only reads it. ``validate()`` raises ValueError with
@@ -35,7 +36,8 @@ def _check_vector(name: str, values: Sequence[float], n: int, *, positive: bool,
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    """Everything the model-free controller needs, per joint.
+    """
+    Everything the model-free controller needs, per joint.
 
     Attributes
     ----------
@@ -51,6 +53,7 @@ class ControllerConfig:
         Symmetric torque limits, N m; every published effort is clipped to them.
     trajectory : ProfileConfig
         The built-in reference.
+
     """
 
     joints: tuple[str, ...] = ('waist', 'shoulder', 'elbow')
@@ -63,7 +66,7 @@ class ControllerConfig:
 
     @property
     def n(self) -> int:
-        """Number of joints."""
+        """Return the number of joints."""
         return len(self.joints)
 
     def validate(self) -> None:

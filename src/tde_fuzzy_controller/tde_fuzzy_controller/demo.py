@@ -1,4 +1,5 @@
-"""``demo``: the closed loop on the simulated AT2, with a summary of the tracking accuracy.
+"""
+``demo``: the closed loop on the simulated AT2, with a summary of the tracking accuracy.
 
 Starts ``puma_sim`` and ``tde_fuzzy_controller`` as separate processes in lockstep, runs the
 paper's 20 s protocol and prints, per joint, the RMS and max tracking error in degrees, then

@@ -1,4 +1,5 @@
-"""Time-delay-estimation control laws, ROS-free.
+"""
+Time-delay-estimation control laws, ROS-free.
 
 Every law of the paper has the form of eq. (17)::
 
@@ -26,7 +27,8 @@ __all__ = ['TdeController']
 
 
 class TdeController:
-    """Stateful TDE controller: build once, ``reset`` at activation, then ``step``.
+    """
+    Stateful TDE controller: build once, ``reset`` at activation, then ``step``.
 
     After each step the parts of the torque and the signals behind them are available as
     attributes (arrays of one value per joint, overwritten in place by the next step):
@@ -62,7 +64,8 @@ class TdeController:
         self._tmp = np.zeros(n)
 
     def reset(self, q0: Sequence[float], tau0: Sequence[float] | None = None) -> None:
-        """Activate at rest at ``q0`` (rad) with ``tau0`` (N m) as the torque of t - L.
+        """
+        Activate at rest at ``q0`` (rad) with ``tau0`` (N m) as the torque of t - L.
 
         The arm is assumed at rest: the position history is filled with ``q0``, so the first
         velocity and past acceleration are zero. ``tau0`` seeds the TDE: the torque that
@@ -78,7 +81,8 @@ class TdeController:
 
     def step(self, q: np.ndarray, dt: float, q_d: np.ndarray, dq_d: np.ndarray,
              ddq_d: np.ndarray) -> np.ndarray:
-        """Compute the torque for the sample ``q`` (rad) taken ``dt`` s after the previous one.
+        """
+        Compute the torque for the sample ``q`` (rad) taken ``dt`` s after the previous one.
 
         ``q_d``, ``dq_d``, ``ddq_d`` are the reference at this sample. Returns ``effort``
         (N m, clipped to the effort limits); the array is owned by the controller.
@@ -101,11 +105,11 @@ class TdeController:
         if self._fresh:
             self._e0[:] = self.e
             self._de0[:] = self.de
-            self._e1[:] = self.e
             self._fresh = False
+        else:  # the integral starts at the activation sample
+            self._e_int += 0.5 * dt * (self.e + self._e1)
         # s of eq. (14) integrated in closed form, without differentiating de again:
         # s = de - de(0) + KD (e - e(0)) + KP * integral(e).
-        self._e_int += 0.5 * dt * (self.e + self._e1)
         self.s[:] = self.de - self._de0 + kd * (self.e - self._e0) + kp * self._e_int
 
         np.multiply(m_bar, self.ddq_prev, out=self.tde)

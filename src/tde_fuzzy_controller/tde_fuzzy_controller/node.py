@@ -1,4 +1,5 @@
-"""ROS 2 node ``tde_fuzzy_controller``: JointState in, effort commands out, at 500 Hz.
+"""
+ROS 2 node ``tde_fuzzy_controller``: JointState in, effort commands out, at 500 Hz.
 
 The node only converts messages and parameters to calls of the ROS-free core
 (:mod:`.laws`, :mod:`.trajectory`) and back. Each JointState that is new and at least one

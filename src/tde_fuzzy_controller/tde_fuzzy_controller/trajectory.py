@@ -1,4 +1,5 @@
-"""Reference trajectories: quintic point-to-point segments and the paper's test profile.
+"""
+Reference trajectories: quintic point-to-point segments and the paper's test profile.
 
 The paper (section 3) moves every joint from its initial position to a first target and back
 in 0-10 s, then to a second target and back in 10-20 s, each move a fifth-order polynomial
@@ -19,7 +20,8 @@ __all__ = ['ProfileConfig', 'QuinticProfile', 'quintic']
 
 
 def quintic(tau: float) -> tuple[float, float, float]:
-    """Return the normalised quintic blend and its first two derivatives at ``tau``.
+    """
+    Return the normalised quintic blend and its first two derivatives at ``tau``.
 
     The blend p(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5 goes from 0 to 1 on [0, 1] with zero
     first and second derivatives at both ends; ``tau`` is clipped to [0, 1].
@@ -27,6 +29,7 @@ def quintic(tau: float) -> tuple[float, float, float]:
     Returns
     -------
     (p, dp/dtau, d2p/dtau2)
+
     """
     if tau <= 0.0:
         return 0.0, 0.0, 0.0
@@ -42,7 +45,8 @@ def quintic(tau: float) -> tuple[float, float, float]:
 
 @dataclass(frozen=True)
 class ProfileConfig:
-    """Settings of the built-in reference.
+    """
+    Settings of the built-in reference.
 
     Attributes
     ----------
@@ -52,6 +56,7 @@ class ProfileConfig:
     move_duration : float
         Duration, s, of each single move (out, or back); the paper's is 5 s, so each target
         takes 10 s.
+
     """
 
     targets_deg: tuple[float, ...] = (30.0, 45.0)
@@ -68,12 +73,13 @@ class ProfileConfig:
 
     @property
     def duration(self) -> float:
-        """Total duration of the profile, s."""
+        """Return the total duration of the profile, s."""
         return 2.0 * self.move_duration * len(self.targets_deg)
 
 
 class QuinticProfile:
-    """The paper's protocol: each joint goes start -> start + target -> start per target.
+    """
+    The paper's protocol: each joint goes start -> start + target -> start per target.
 
     The start is the joint position measured when the controller activates, so the reference
     begins exactly where the arm is (no step at activation); with the arm at 0 deg this is the
