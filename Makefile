@@ -25,7 +25,7 @@ build: setup
 	$(RUN) colcon build --event-handlers console_cohesion- summary+
 
 demo: build
-	$(RUN) demo
+	$(RUN) install/tde_fuzzy_controller/lib/tde_fuzzy_controller/demo
 
 # Package tests through colcon (unit, node and linter tests), then the system tests that
 # run the nodes as separate processes over DDS.
