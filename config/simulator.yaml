@@ -19,8 +19,8 @@ puma_sim:
     friction_enabled: true
     effort_limits: [76.0, 76.0, 38.0]     # N m, commands are clipped to these
     encoder_resolution: 6.391586616190171e-06   # rad = 2 pi / (8192 * 120), 3.66e-4 deg
-    position_lower: [-2.967, -2.356, -2.356]    # rad
-    position_upper: [2.967, 2.356, 2.356]       # rad
+    position_lower: [-2.9670597283903604, -2.356194490192345, -2.6179938779914944]  # -170/-135/-150 deg
+    position_upper: [2.9670597283903604, 2.356194490192345, 2.6179938779914944]     # rad
     initial_positions: [0.0, 0.0, 0.0]          # rad
     m_bar: [0.789, 0.713, 0.357]                # for the ground-truth ||I - M^-1 Mbar||
     command_timeout: 0.01          # s, realtime: older command -> zero torque

@@ -6,9 +6,14 @@ import pytest
 import yaml
 
 
-def unique_domain_id(offset: int = 0) -> int:
-    """Return a ROS_DOMAIN_ID for this test process (kept inside 0..101, not 0)."""
-    return 1 + (os.getpid() * 7 + offset) % 100
+def unique_domain_id(offset: int) -> int:
+    """
+    Return the ROS_DOMAIN_ID of one closed-loop run of the system tests.
+
+    The package suites use 41 and 42 (they may run in parallel under colcon test); each run of
+    the system tests gets its own domain from 50 up, so no two runs ever share one.
+    """
+    return 50 + offset
 
 
 @pytest.fixture(scope='session')

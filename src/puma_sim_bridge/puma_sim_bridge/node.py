@@ -140,7 +140,7 @@ class PumaSimNode(Node):
         self._js.name = self._names
         self._gt = GroundTruth()
         self._gt.joint_names = self._names
-        self._clock = Clock()
+        self._clock_msg = Clock()
         self._last_cmd_wall = -math.inf  # wall time of the last valid command
         self._running = True
         if self._mode == 'lockstep':
@@ -177,9 +177,9 @@ class PumaSimNode(Node):
             np.zeros_like(q_meas)
         effort = m.bias_torque() if self._held else m.applied_torque()
         sec, nanosec = self._sim_time()
-        self._clock.clock.sec = sec
-        self._clock.clock.nanosec = nanosec
-        self._clock_pub.publish(self._clock)
+        self._clock_msg.clock.sec = sec
+        self._clock_msg.clock.nanosec = nanosec
+        self._clock_pub.publish(self._clock_msg)
         js = self._js
         js.header.stamp.sec = sec
         js.header.stamp.nanosec = nanosec
@@ -263,7 +263,7 @@ class PumaSimNode(Node):
 
     def _realtime_loop(self) -> None:
         next_wall = time.monotonic()
-        while self._running and rclpy.ok():
+        while self._running and self.context.ok():
             with self._lock:
                 self._publish()
             next_wall += self._period

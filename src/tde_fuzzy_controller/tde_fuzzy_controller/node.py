@@ -203,9 +203,10 @@ class TdeFuzzyControllerNode(Node):
             self._active = False
         self._t_last = t
         self._cmd.data = effort
+        compute_time = time.perf_counter() - wall  # input check to command ready, no DDS
         self._cmd_pub.publish(self._cmd)
         self.steps += 1
-        self._publish_state(msg, dt, status, reason, time.perf_counter() - wall)
+        self._publish_state(msg, dt, status, reason, compute_time)
 
     def _activate(self, msg: JointState, t: float) -> None:
         tau0 = None

@@ -18,10 +18,10 @@ JOINTS = ['waist', 'shoulder', 'elbow']
 
 @pytest.fixture
 def harness():
-    """Controller node plus a peer node that feeds it states and records its output."""
+    """Start the controller node and a peer that feeds it states and records its output."""
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     context = rclpy.Context()
-    rclpy.init(context=context, domain_id=1 + (os.getpid() * 13) % 100)
+    rclpy.init(context=context, domain_id=41)  # this suite's own domain
     node = TdeFuzzyControllerNode(context=context)
     peer = rclpy.create_node('peer', context=context)
     commands, states = [], []

@@ -27,4 +27,5 @@ float64[] effort                # commanded torque after saturation
 bool[] saturated                # effort was clipped to effort_limits
 
 float64 sample_interval         # s, from the joint state stamps
-float64 compute_time            # s, wall time of this step inside the controller
+float64 compute_time            # s, wall time from receiving the joint state to the command
+                                # being ready (input checks, reference, law; no DDS publish)

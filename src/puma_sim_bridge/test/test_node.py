@@ -1,0 +1,145 @@
+"""Node tests of puma_sim with rclpy in-process: lockstep stepping, bad commands, reset."""
+
+import os
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from puma_sim_bridge.node import PumaSimNode
+from tde_msgs.msg import GroundTruth
+from tde_msgs.srv import ResetSimulation
+
+
+@pytest.fixture
+def harness(request):
+    """Start the simulator node and a peer that commands it and records its output."""
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    overrides = getattr(request, 'param', {})
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=42)  # this suite's own domain
+    node = PumaSimNode(context=context, parameter_overrides=[
+        Parameter(k, value=v) for k, v in overrides.items()])
+    peer = rclpy.create_node('peer', context=context)
+    states, truths = [], []
+    peer.create_subscription(JointState, '/joint_states', states.append, 100)
+    peer.create_subscription(GroundTruth, '/puma_sim/ground_truth', truths.append, 100)
+    pub = peer.create_publisher(Float64MultiArray, '/effort_controller/commands', 10)
+    reset = peer.create_client(ResetSimulation, '/puma_sim/reset')
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    executor.add_node(peer)
+
+    def spin_until(predicate, timeout=5.0):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end and not predicate():
+            executor.spin_once(timeout_sec=0.01)
+        return predicate()
+
+    def command(values):
+        before = len(states)
+        msg = Float64MultiArray()
+        msg.data = [float(v) for v in values]
+        pub.publish(msg)
+        return spin_until(lambda: len(states) > before, timeout=0.5)
+
+    class H:
+        pass
+    h = H()
+    h.node, h.states, h.truths, h.command, h.spin_until = node, states, truths, command, \
+        spin_until
+    h.reset, h.executor = reset, executor
+    yield h
+    executor.shutdown()
+    node.destroy_node()
+    peer.destroy_node()
+    rclpy.shutdown(context=context)
+
+
+def _stamp(msg):
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+def test_lockstep_publishes_state_zero_with_the_holding_effort(harness):
+    assert harness.spin_until(lambda: len(harness.states) >= 1)
+    js = harness.states[0]
+    assert _stamp(js) == 0.0
+    assert list(js.name) == ['waist', 'shoulder', 'elbow']
+    # Held by the brake: the reported effort is the torque that holds the arm (gravity).
+    np.testing.assert_allclose(js.effort, harness.node._model.bias_torque(), atol=1e-12)
+    assert js.effort[1] > 1.0
+
+
+def test_each_command_advances_exactly_one_period(harness):
+    assert harness.spin_until(lambda: len(harness.states) >= 1)
+    hold = list(harness.states[0].effort)
+    for k in range(1, 4):
+        assert harness.command(hold)
+        assert _stamp(harness.states[-1]) == pytest.approx(0.002 * k, abs=1e-12)
+    time.sleep(0.05)
+    harness.spin_until(lambda: False, timeout=0.1)
+    assert len(harness.states) == 4    # nothing is published without a command
+    assert harness.node.steps == 3
+
+
+@pytest.mark.parametrize('bad', [[1.0, 2.0], [0.0, float('nan'), 0.0], [0.0, 0.0, 0.0, 0.0],
+                                 [float('inf'), 0.0, 0.0]],
+                         ids=['short', 'nan', 'long', 'inf'])
+def test_bad_commands_are_rejected_and_never_applied(harness, bad):
+    assert harness.spin_until(lambda: len(harness.states) >= 1)
+    assert not harness.command(bad)
+    assert harness.node.rejected == 1
+    assert harness.node.steps == 0
+    np.testing.assert_array_equal(harness.node._model.applied_torque(), 0.0)
+
+
+def test_published_position_is_quantized_and_truth_is_separate(harness):
+    assert harness.spin_until(lambda: len(harness.states) >= 1)
+    hold = np.array(harness.states[0].effort)
+    for _ in range(20):
+        assert harness.command(hold + np.array([9.0, 0.0, 0.0]))  # waist breaks away
+    js = harness.states[-1]
+    assert harness.spin_until(lambda: _stamp(harness.truths[-1]) == _stamp(js))
+    gt = harness.truths[-1]
+    res = harness.node._model.params.encoder_resolution
+    counts = np.array(js.position) / res
+    np.testing.assert_allclose(counts, np.round(counts), atol=1e-6)
+    assert gt.position[0] > 0.0
+    assert abs(js.position[0] - gt.position[0]) <= res / 2 + 1e-15
+    assert 0.0 < gt.stability_measure < 1.0
+
+
+def test_reset_service(harness):
+    assert harness.spin_until(lambda: len(harness.states) >= 1)
+    assert harness.reset.wait_for_service(timeout_sec=5.0)
+    future = harness.reset.call_async(ResetSimulation.Request(
+        initial_positions=[0.1, 0.2, -0.3], payload_mass=0.0))
+    assert harness.spin_until(future.done)
+    assert future.result().success, future.result().message
+    assert harness.spin_until(lambda: abs(harness.states[-1].position[2] + 0.3) < 1e-5)
+    assert harness.node._model.payload_mass == 0.0
+    bad = harness.reset.call_async(ResetSimulation.Request(
+        initial_positions=[10.0, 0.0, 0.0], payload_mass=-1.0))
+    assert harness.spin_until(bad.done)
+    assert not bad.result().success
+    assert 'joint limits' in bad.result().message
+
+
+@pytest.mark.parametrize('harness', [{'mode': 'realtime', 'command_timeout': 0.01}],
+                         indirect=True)
+def test_realtime_mode_zero_torque_after_a_command_timeout(harness):
+    assert harness.spin_until(lambda: len(harness.states) >= 5)
+    hold = list(harness.states[-1].effort)
+    msg = Float64MultiArray()
+    msg.data = hold
+    harness.command(hold)
+    # No more commands: after 10 ms the simulator must fall back to zero torque.
+    n = len(harness.states)
+    assert harness.spin_until(lambda: len(harness.states) > n + 50, timeout=5.0)
+    assert harness.node.timeouts > 0
+    np.testing.assert_array_equal(harness.node._model.applied_torque(), 0.0)
