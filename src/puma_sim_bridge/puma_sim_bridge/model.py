@@ -58,14 +58,43 @@ payload mass changes (PyBullet caches the inverse-dynamics tree used by
 arm reaches under its effort limits.
 """
 
+import contextlib
+import ctypes
 from dataclasses import dataclass
 import math
+import os
 from pathlib import Path
-from typing import List, NoReturn, Optional, Sequence, Tuple
+import sys
+from typing import Iterator, List, NoReturn, Optional, Sequence, Tuple
 
 import numpy as np
-import pybullet
-from pybullet_utils.bullet_client import BulletClient
+
+
+_LIBC = ctypes.CDLL(None)
+
+
+@contextlib.contextmanager
+def _quiet_stdout() -> Iterator[None]:
+    """Silence C-level writes to stdout (PyBullet's build-time and argv banners)."""
+    try:
+        sys.stdout.flush()
+        saved = os.dup(1)
+    except (OSError, ValueError):  # no usable stdout: nothing to silence
+        yield
+        return
+    try:
+        with open(os.devnull, 'w') as devnull:
+            os.dup2(devnull.fileno(), 1)
+            yield
+    finally:
+        _LIBC.fflush(None)  # C stdio buffers what it printed; drop it into /dev/null now
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+with _quiet_stdout():
+    import pybullet
+    from pybullet_utils.bullet_client import BulletClient
 
 from puma_sim_bridge.friction import FrictionSolver
 
@@ -269,7 +298,8 @@ class PumaModel:
                                       params.stribeck_velocity,
                                       enabled=bool(params.friction_enabled))
         self._closed = False
-        self._client = BulletClient(connection_mode=pybullet.DIRECT)
+        with _quiet_stdout():
+            self._client = BulletClient(connection_mode=pybullet.DIRECT)
         self._payload_mass = float(params.payload_mass)
         self._q = [0.0, 0.0, 0.0]
         self._qd = [0.0, 0.0, 0.0]

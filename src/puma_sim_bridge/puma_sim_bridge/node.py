@@ -22,21 +22,29 @@ realtime
 Before the first command the arm is held at rest by a brake (``hold_at_start``), and the
 effort it reports is the torque that holds it there (gravity), as a robot that a previous
 controller held would report; the controller can seed its time-delay estimate with it.
+
+Reset (``~/reset``): the arm is put at rest at the requested positions, braked again, and
+simulated time goes on (it never runs backwards, so stamps and /clock stay monotonic). In
+lockstep the reset takes effect at the next step boundary, when the command answering the
+current state arrives (or at the re-send timeout), so that every command still answers the
+state it was computed from.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 import threading
 import time
 
 import numpy as np
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -127,14 +135,19 @@ class PumaSimNode(Node):
         self.rejected = 0
         self.timeouts = 0
         self.resends = 0
-        self._reset_state(tuple(float(x) for x in p['initial_positions']), None)
+        self._k = 0
+        self._published_k = -1
+        self._pending_reset = None
+        self._model.reset(tuple(float(x) for x in p['initial_positions']))
+        self._q_meas_prev = self._model.measured_position()
+        self._held = self._hold_at_start
 
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        self._js_pub = self.create_publisher(JointState, '/joint_states', qos)
+        self._js_pub = self.create_publisher(JointState, 'joint_states', qos)
         self._clock_pub = self.create_publisher(Clock, '/clock', QoSProfile(depth=10))
         self._gt_pub = self.create_publisher(GroundTruth, '~/ground_truth', QoSProfile(depth=100))
         self._cmd_sub = self.create_subscription(
-            Float64MultiArray, '/effort_controller/commands', self._on_command, qos)
+            Float64MultiArray, 'effort_controller/commands', self._on_command, qos)
         self.create_service(ResetSimulation, '~/reset', self._on_reset)
         self._js = JointState()
         self._js.name = self._names
@@ -156,14 +169,21 @@ class PumaSimNode(Node):
 
     # -- state ------------------------------------------------------------------------------
 
-    def _reset_state(self, q0, payload) -> None:
-        with self._lock:
-            self._model.reset(q0, payload)
-            self._k = 0
-            self._q_meas_prev = self._model.measured_position()
-            self._held = self._hold_at_start
-            self._published_k = -1
-            self._awaiting = True
+    def _apply_reset(self, q0, payload, consume_step: bool) -> None:
+        """
+        Put the arm at rest at ``q0``, braked; the caller holds the lock.
+
+        ``consume_step``: the reset takes the place of one step (lockstep), so time goes on
+        by one period; in real time the pacing loop advances time itself.
+        """
+        self._model.reset(q0, payload)
+        self._q_meas_prev = self._model.measured_position()
+        self._held = self._hold_at_start
+        self._tau = np.zeros(len(self._names))
+        self._pending_reset = None
+        if consume_step:
+            self._k += 1
+            self.steps += 1
 
     def _sim_time(self) -> tuple[int, int]:
         ns = self._k * round(self._period * 1e9)
@@ -240,8 +260,13 @@ class PumaSimNode(Node):
         with self._lock:
             if not self._running:
                 return
-            self._tau = tau
-            self._advance(tau)
+            if self._pending_reset is not None:
+                # This command answers the state before the reset: the reset replaces the
+                # step, and the next command answers the reset state.
+                self._apply_reset(*self._pending_reset, consume_step=True)
+            else:
+                self._tau = tau
+                self._advance(tau)
             self._publish()
 
     def _lockstep_watch(self) -> None:
@@ -254,6 +279,11 @@ class PumaSimNode(Node):
                     self._last_cmd_wall = time.monotonic()
                 return
             if time.monotonic() - self._last_cmd_wall > self._resend_timeout:
+                if self._pending_reset is not None:  # nobody answers: reset now
+                    self._apply_reset(*self._pending_reset, consume_step=True)
+                    self._publish()
+                    self._last_cmd_wall = time.monotonic()
+                    return
                 self.resends += 1
                 self.get_logger().warn(
                     f'no command for {self._resend_timeout} s at step {self._k}: re-sending '
@@ -301,12 +331,17 @@ class PumaSimNode(Node):
             response.success = False
             response.message = 'payload_mass must be finite, 0..10 kg (negative keeps it)'
             return response
-        self._reset_state(q0, payload)
         with self._lock:
-            self._publish()
-            self._last_cmd_wall = time.monotonic()
+            if self._mode == 'lockstep' and self._published_k >= 0:
+                self._pending_reset = (q0, payload)
+                when = 'at the next step'
+            else:
+                self._apply_reset(q0, payload, consume_step=False)
+                self._last_cmd_wall = -math.inf  # the brake holds until a new command
+                when = 'now'
+        mass = self._model.payload_mass if payload is None else payload
         response.success = True
-        response.message = f'reset to {list(q0)} rad, payload {self._model.payload_mass} kg'
+        response.message = f'reset to {list(q0)} rad, payload {mass} kg, {when}'
         self.get_logger().info(response.message)
         return response
 
@@ -322,25 +357,27 @@ class PumaSimNode(Node):
         return super().destroy_node()
 
 
-def main(args=None) -> None:
-    """Run the simulator node until shut down."""
-    rclpy.init(args=args)
+def main(args=None) -> int:
+    """Run the simulator node until shut down; return the exit code."""
+    # rclpy's own SIGINT handler would shut the context down before destroy_node() can log
+    # the run's summary; a KeyboardInterrupt lets the node close in order instead.
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
+    code = 0
     try:
         node = PumaSimNode()
-        executor = MultiThreadedExecutor(num_threads=2) if node._mode == 'realtime' else None
-        if executor is None:
-            rclpy.spin(node)
-        else:
-            executor.add_node(node)
-            executor.spin()
+        rclpy.spin(node)  # in real time the pacing runs in its own thread
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except ValueError as err:  # a bad parameter: one clear line, not a traceback
+        rclpy.logging.get_logger('puma_sim').fatal(f'cannot start: {err}')
+        code = 1
     finally:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+    return code
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

@@ -114,20 +114,47 @@ def test_published_position_is_quantized_and_truth_is_separate(harness):
     assert 0.0 < gt.stability_measure < 1.0
 
 
-def test_reset_service(harness):
+def _call(harness, request):
+    future = harness.reset.call_async(request)
+    assert harness.spin_until(future.done)
+    return future.result()
+
+
+def test_lockstep_reset_takes_effect_at_the_next_step_and_time_goes_on(harness):
+    assert harness.spin_until(lambda: len(harness.states) >= 1)
+    hold = list(harness.states[0].effort)
+    assert harness.command(hold) and harness.command(hold)
+    assert harness.reset.wait_for_service(timeout_sec=5.0)
+    result = _call(harness, ResetSimulation.Request(initial_positions=[0.1, 0.2, -0.3],
+                                                    payload_mass=0.0))
+    assert result.success, result.message
+    assert 'next step' in result.message
+    # The command answering the pre-reset state is consumed by the reset: the state it
+    # brings back is the reset state, one period later (time never runs backwards).
+    assert harness.command(hold)
+    js = harness.states[-1]
+    np.testing.assert_allclose(js.position, [0.1, 0.2, -0.3], atol=1e-5)
+    np.testing.assert_allclose(js.velocity, 0.0)
+    assert _stamp(js) == pytest.approx(0.006, abs=1e-12)
+    assert harness.node._model.payload_mass == 0.0
+    # Braked again: the reported effort is the new holding torque (payload 0 kg now).
+    np.testing.assert_allclose(js.effort, harness.node._model.bias_torque(), atol=1e-12)
+    stamps = [_stamp(m) for m in harness.states]
+    assert stamps == sorted(stamps)
+
+
+def test_reset_keeps_the_payload_by_default_and_rejects_bad_requests(harness):
     assert harness.spin_until(lambda: len(harness.states) >= 1)
     assert harness.reset.wait_for_service(timeout_sec=5.0)
-    future = harness.reset.call_async(ResetSimulation.Request(
-        initial_positions=[0.1, 0.2, -0.3], payload_mass=0.0))
-    assert harness.spin_until(future.done)
-    assert future.result().success, future.result().message
-    assert harness.spin_until(lambda: abs(harness.states[-1].position[2] + 0.3) < 1e-5)
-    assert harness.node._model.payload_mass == 0.0
-    bad = harness.reset.call_async(ResetSimulation.Request(
-        initial_positions=[10.0, 0.0, 0.0], payload_mass=-1.0))
-    assert harness.spin_until(bad.done)
-    assert not bad.result().success
-    assert 'joint limits' in bad.result().message
+    result = _call(harness, ResetSimulation.Request())   # srv default: keep the payload
+    assert result.success
+    harness.command(list(harness.states[0].effort))
+    assert harness.node._model.payload_mass == 3.0
+    bad = _call(harness, ResetSimulation.Request(initial_positions=[10.0, 0.0, 0.0]))
+    assert not bad.success
+    assert 'joint limits' in bad.message
+    bad = _call(harness, ResetSimulation.Request(payload_mass=float('nan')))
+    assert not bad.success and 'payload_mass' in bad.message
 
 
 @pytest.mark.parametrize('harness', [{'mode': 'realtime', 'command_timeout': 0.01}],
@@ -143,3 +170,22 @@ def test_realtime_mode_zero_torque_after_a_command_timeout(harness):
     assert harness.spin_until(lambda: len(harness.states) > n + 50, timeout=5.0)
     assert harness.node.timeouts > 0
     np.testing.assert_array_equal(harness.node._model.applied_torque(), 0.0)
+
+
+@pytest.mark.parametrize('harness', [{'mode': 'realtime'}], indirect=True)
+def test_realtime_reset_brakes_the_arm_until_a_new_command(harness):
+    assert harness.spin_until(lambda: len(harness.states) >= 5)
+    harness.command(list(harness.states[-1].effort))
+    n = len(harness.states)
+    assert harness.spin_until(lambda: len(harness.states) > n + 20)   # timed out: zero torque
+    assert harness.reset.wait_for_service(timeout_sec=5.0)
+    result = _call(harness, ResetSimulation.Request(initial_positions=[0.0, 0.3, 0.0]))
+    assert result.success and 'now' in result.message
+    timeouts = harness.node.timeouts
+    n = len(harness.states)
+    assert harness.spin_until(lambda: len(harness.states) > n + 50)
+    assert harness.node.timeouts == timeouts     # braked, not "timed out"
+    assert harness.node._held
+    np.testing.assert_allclose(harness.states[-1].position, [0.0, 0.3, 0.0], atol=1e-5)
+    stamps = [_stamp(m) for m in harness.states]
+    assert stamps == sorted(stamps)

@@ -1,10 +1,10 @@
-"""Simulated AT2 and the TDE controller in lockstep: ``law:=tdc`` selects the law."""
+"""Simulated AT2 and the TDE controller; if either exits, the launch shuts down."""
 
 import os
 
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
+from launch.actions import DeclareLaunchArgument, Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
@@ -22,8 +22,8 @@ def generate_launch_description():
         DeclareLaunchArgument('mode', default_value='lockstep',
                               description='Simulator mode: lockstep or realtime.'),
         Node(package='puma_sim_bridge', executable='sim', name='puma_sim', output='screen',
-             parameters=[simulator_yaml, {'mode': mode}]),
+             parameters=[simulator_yaml, {'mode': mode}], on_exit=Shutdown()),
         Node(package='tde_fuzzy_controller', executable='controller',
              name='tde_fuzzy_controller', output='screen',
-             parameters=[controller_yaml, {'law': law}]),
+             parameters=[controller_yaml, {'law': law}], on_exit=Shutdown()),
     ])

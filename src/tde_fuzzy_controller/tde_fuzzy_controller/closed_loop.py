@@ -110,8 +110,8 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
     from rclpy.qos import QoSProfile
     from tde_msgs.msg import ControllerState, GroundTruth
 
-    if domain_id is None:
-        domain_id = 100 + os.getpid() % 100
+    if domain_id is None:  # a domain of its own (ROS uses 0..101 on Linux; 0 is the default)
+        domain_id = 1 + os.getpid() % 100
     log_dir = log_dir or tempfile.mkdtemp(prefix='tde_run_')
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
                ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_LOG_DIR=log_dir,

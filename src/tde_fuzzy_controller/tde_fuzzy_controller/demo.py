@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 
 import numpy as np
@@ -43,11 +44,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--json', metavar='FILE', help='also write the summary as JSON')
     args = parser.parse_args(argv)
 
-    print(f'demo: {args.law} on the simulated AT2, {args.duration:g} s in lockstep ...',
-          flush=True)
+    domain = args.domain_id if args.domain_id is not None else 1 + os.getpid() % 100
+    print(f'demo: {args.law} on the simulated AT2, {args.duration:g} s in lockstep on '
+          f'ROS_DOMAIN_ID={domain} ...', flush=True)
     result = run_closed_loop(args.law, args.duration, sim_params=_parse_overrides(args.sim),
                              controller_params=_parse_overrides(args.ctrl),
-                             domain_id=args.domain_id)
+                             domain_id=domain)
     rms, peak = result.rms_error_deg(), result.max_error_deg()
     true_peak = np.degrees(np.nanmax(np.abs(result.true_error), axis=0))
     ct = result.compute_time * 1e6

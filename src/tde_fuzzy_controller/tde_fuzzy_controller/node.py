@@ -11,6 +11,7 @@ the two processes can answer each other.
 from __future__ import annotations
 
 import math
+import sys
 import time
 
 import numpy as np
@@ -19,6 +20,7 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from tde_msgs.msg import ControllerState
@@ -92,10 +94,10 @@ class TdeFuzzyControllerNode(Node):
 
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self._cmd_pub = self.create_publisher(
-            Float64MultiArray, '/effort_controller/commands', qos)
+            Float64MultiArray, 'effort_controller/commands', qos)
         self._state_pub = self.create_publisher(
             ControllerState, '~/state', QoSProfile(depth=100))
-        self._sub = self.create_subscription(JointState, '/joint_states', self._on_joint_state,
+        self._sub = self.create_subscription(JointState, 'joint_states', self._on_joint_state,
                                              qos)
         self._cmd = Float64MultiArray()
         self._cmd.data = [0.0] * n
@@ -249,20 +251,27 @@ class TdeFuzzyControllerNode(Node):
         self._state_pub.publish(st)
 
 
-def main(args=None) -> None:
-    """Run the controller node until shut down."""
-    rclpy.init(args=args)
+def main(args=None) -> int:
+    """Run the controller node until shut down; return the exit code."""
+    # Without rclpy's SIGINT handler, Ctrl-C raises KeyboardInterrupt in spin() and the node
+    # is destroyed while its context is still valid (no rosout errors at shutdown).
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
+    code = 0
     try:
         node = TdeFuzzyControllerNode()
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except ValueError as err:  # a bad parameter: one clear line, not a traceback
+        rclpy.logging.get_logger('tde_fuzzy_controller').fatal(f'cannot start: {err}')
+        code = 1
     finally:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+    return code
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())
