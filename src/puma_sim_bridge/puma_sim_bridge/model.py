@@ -96,7 +96,7 @@ with _quiet_stdout():
     import pybullet
     from pybullet_utils.bullet_client import BulletClient
 
-from puma_sim_bridge.friction import FrictionSolver
+from puma_sim_bridge.friction import FrictionSolver  # noqa: E402 (after the quiet import)
 
 __all__ = ['DEFAULT_URDF_PATH', 'JOINT_NAMES', 'PumaModel', 'RobotParams']
 
