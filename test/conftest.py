@@ -34,3 +34,25 @@ def controller_params():
                         'controller.yaml')
     with open(path) as f:
         return yaml.safe_load(f)['tde_fuzzy_controller']['ros__parameters']
+
+
+_LAWS = ('tdc', 'tde_ivf', 'tde_tsm', 'tde_fuzzy')
+
+
+@pytest.fixture(scope='session')
+def protocol_run():
+    """
+    Return a function law -> the 20 s protocol run in lockstep (cached for the session).
+
+    Each law runs once, as separate simulator and controller processes on a domain of its
+    own; every system test that needs that run shares it.
+    """
+    from tde_fuzzy_controller.closed_loop import run_closed_loop
+    cache = {}
+
+    def run(law: str):
+        if law not in cache:
+            cache[law] = run_closed_loop(law, 20.0, domain_id=unique_domain_id(
+                10 + _LAWS.index(law)), wall_timeout=400.0)
+        return cache[law]
+    return run

@@ -41,8 +41,8 @@ def stick_error_bound(amplitude, move_duration, breakaway_step, m_bar):
 
 
 @pytest.fixture(scope='module')
-def tdc_run():
-    return run_closed_loop('tdc', 20.0, domain_id=unique_domain_id(1), wall_timeout=400.0)
+def tdc_run(protocol_run):
+    return protocol_run('tdc')
 
 
 def test_run_completes_with_every_step_answered(tdc_run):

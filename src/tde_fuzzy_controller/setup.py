@@ -14,7 +14,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
-        ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/config', glob('config/*.yaml') + glob('config/*.fis')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -28,6 +28,7 @@ setup(
         'console_scripts': [
             'controller = tde_fuzzy_controller.node:main',
             'demo = tde_fuzzy_controller.demo:main',
+            'fis_surface = tde_fuzzy_controller.fis_surface:main',
         ],
     },
 )

@@ -6,7 +6,8 @@ tde_fuzzy_controller:
   ros__parameters:
     # Order of every per-joint array below and of /effort_controller/commands.
     joints: [waist, shoulder, elbow]
-    # Control law: tdc = Hsia's time-delay control, eq. (9).
+    # Control law: tdc (Hsia's TDC, eq. 9), tde_ivf (eq. 22), tde_tsm (eq. 23) or
+    # tde_fuzzy (the paper's TDE-Fuzzy, eq. 17).
     law: tdc
     # Desired error dynamics e'' + KD e' + KP e = 0, per joint (1/s^2, 1/s).
     kp: [100.0, 100.0, 100.0]
@@ -15,6 +16,14 @@ tde_fuzzy_controller:
     m_bar: [0.789, 0.713, 0.357]
     # Symmetric torque limits, N m (the AT2's continuous motor torque x 120).
     effort_limits: [76.0, 76.0, 38.0]
+    # Compensator Mbar K c(s) on the integral sliding variable s: K per joint (1/s), the
+    # paper's for TDE-IVF and TDE-TSM and, for a like-for-like comparison, TDE-Fuzzy too.
+    k: [10.0, 15.0, 20.0]
+    # TDE-TSM's exponent: c(s) = |s|^gamma sgn(s).
+    gamma: [0.4, 0.4, 0.4]
+    # After a change of law or compensator parameters the compensator torque is
+    # cross-faded over this time, s (bumpless switching; 0 = at once).
+    law_switch_time: 0.05
     # L = 1 / control_rate; a faster /joint_states stream is decimated to it.
     control_rate: 500.0
     # Seed of tau(t-L) at activation: joint_state (reported effort) or zero.
@@ -24,3 +33,35 @@ tde_fuzzy_controller:
     trajectory:
       targets_deg: [30.0, 45.0]
       move_duration: 5.0
+    # The Mamdani FIS of TDE-Fuzzy: the paper's section 2.2 exactly. A set is 3 points
+    # (triangle a, b, c) or 4 (trapezoid a, b, c, d); the set names and their number are
+    # fixed at start-up. fis.file: a MATLAB .fis file that replaces all of this.
+    fis:
+      file: ''
+      input_sets: [NB, NM, NS, Zero, PS, PM, PB]
+      output_sets: [NB, NM, NS, Zero, PS, PM, PB]
+      input:
+        NB: [-1.5, -1.0, -0.6, -0.3]
+        NM: [-0.65, -0.23, -0.11]
+        NS: [-0.285, -0.1, 0.0]
+        Zero: [-0.1, 0.0, 0.1]
+        PS: [0.0, 0.1, 0.285]
+        PM: [0.11, 0.23, 0.65]
+        PB: [0.3, 0.6, 1.0, 1.5]
+      output:
+        NB: [-1.5, -1.0, -0.9, -0.6]
+        NM: [-0.8, -0.6, -0.3]
+        NS: [-0.6, -0.3, -0.05]
+        Zero: [-0.1, 0.0, 0.1]
+        PS: [0.05, 0.3, 0.6]
+        PM: [0.3, 0.6, 0.8]
+        PB: [0.6, 0.9, 1.0, 1.5]
+      # If input is X then output is X, for each set.
+      rules: ['Zero:Zero', 'NB:NB', 'NM:NM', 'NS:NS', 'PB:PB', 'PM:PM', 'PS:PS']
+      input_range: [-1.0, 1.0]
+      output_range: [-1.0, 1.0]
+      # s (rad/s) is divided by input_scale, then clipped to input_range.
+      input_scale: 1.0
+      # centroid: exact over the continuous output range; centroid_101: MATLAB evalfis.
+      defuzzifier: centroid
+      allow_unstable: false

@@ -12,12 +12,13 @@ from dataclasses import dataclass, field
 import math
 from typing import Sequence
 
+from .fis import FisConfig
 from .trajectory import ProfileConfig
 
 __all__ = ['LAWS', 'ControllerConfig']
 
 #: Control laws the core implements, by the name of the ``law`` parameter.
-LAWS = ('tdc',)
+LAWS = ('tdc', 'tde_ivf', 'tde_tsm', 'tde_fuzzy')
 
 PAPER_M_BAR = (0.789, 0.713, 0.357)
 
@@ -51,6 +52,16 @@ class ControllerConfig:
         Diagonal of the constant inertia estimate M-bar, kg m^2.
     effort_limits : tuple of float
         Symmetric torque limits, N m; every published effort is clipped to them.
+    k : tuple of float
+        Compensator gain K, 1/s (the compensator term is Mbar K c(s)); the paper's
+        diag(10, 15, 20), used for TDE-IVF, TDE-TSM and TDE-Fuzzy alike.
+    gamma : tuple of float
+        Exponent of TDE-TSM's sig(s)^gamma, 0 < gamma <= 1 (paper: 0.4).
+    fis : FisConfig
+        The Mamdani FIS of TDE-Fuzzy (default: the paper's sets and rules).
+    law_switch_time : float
+        Seconds over which the compensator torque is cross-faded after the law or its
+        compensator parameters change (0: at once).
     trajectory : ProfileConfig
         The built-in reference.
 
@@ -62,6 +73,10 @@ class ControllerConfig:
     kd: tuple[float, ...] = (20.0, 20.0, 20.0)
     m_bar: tuple[float, ...] = PAPER_M_BAR
     effort_limits: tuple[float, ...] = (76.0, 76.0, 38.0)
+    k: tuple[float, ...] = (10.0, 15.0, 20.0)
+    gamma: tuple[float, ...] = (0.4, 0.4, 0.4)
+    fis: FisConfig = field(default_factory=FisConfig.paper)
+    law_switch_time: float = 0.05
     trajectory: ProfileConfig = field(default_factory=ProfileConfig)
 
     @property
@@ -82,4 +97,12 @@ class ControllerConfig:
         _check_vector('kd', self.kd, n, positive=True)
         _check_vector('m_bar', self.m_bar, n, positive=True, allow_zero=False)
         _check_vector('effort_limits', self.effort_limits, n, positive=True, allow_zero=False)
+        _check_vector('k', self.k, n, positive=True)
+        _check_vector('gamma', self.gamma, n, positive=True, allow_zero=False)
+        for i, g in enumerate(self.gamma):
+            if g > 1.0:
+                raise ValueError(f'gamma[{i}] = {g}: must be in (0, 1]')
+        if not (math.isfinite(self.law_switch_time) and self.law_switch_time >= 0.0):
+            raise ValueError(f'law_switch_time = {self.law_switch_time}: must be >= 0 s')
+        self.fis.validate()
         self.trajectory.validate()

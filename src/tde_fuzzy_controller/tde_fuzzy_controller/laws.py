@@ -21,9 +21,40 @@ from typing import Sequence
 
 import numpy as np
 
+from .compensators import Compensator, make_compensator
 from .config import ControllerConfig
+from .fis import MamdaniFis
 
-__all__ = ['TdeController']
+__all__ = ['LawSetup', 'TdeController']
+
+
+class LawSetup:
+    """
+    Everything a control step reads, derived once from a validated configuration.
+
+    Building it validates the configuration and builds the compensator (the FIS tables for
+    ``tde_fuzzy``), so it is done off the control path; the controller then picks the new
+    setup up at its next step, in one assignment.
+    """
+
+    def __init__(self, config: ControllerConfig):
+        config.validate()
+        self.config = config
+        self.kp = np.array(config.kp, dtype=float)
+        self.kd = np.array(config.kd, dtype=float)
+        self.m_bar = np.array(config.m_bar, dtype=float)
+        self.m_bar_k = self.m_bar * np.array(config.k, dtype=float)
+        self.limits = np.array(config.effort_limits, dtype=float)
+        self.neg_limits = -self.limits
+        # The FIS is built (and its stability condition checked) whatever the law, so that
+        # every accepted configuration holds a valid FIS and a switch to tde_fuzzy is cheap.
+        try:
+            self.fis = MamdaniFis(config.fis)
+        except ValueError as err:
+            text = str(err)
+            raise ValueError(text if text.startswith('fis') else f'fis: {text}') from None
+        self.compensator: Compensator = make_compensator(config.law, config.gamma, self.fis)
+        self.switch_time = float(config.law_switch_time)
 
 
 class TdeController:
@@ -35,12 +66,20 @@ class TdeController:
     ``e``, ``de`` (rad, rad/s), ``dq``, ``ddq_prev`` (rad/s, rad/s^2), ``s`` (rad/s),
     ``tde``, ``injection``, ``compensator``, ``effort_unsaturated``, ``effort`` (N m) and
     ``saturated`` (bool).
+
+    Changing the setup while running is bumpless: s depends on the errors only, not on the
+    law, so it simply continues; the compensator torque Mbar K c(s) is cross-faded linearly
+    from the old setup's to the new one's over ``law_switch_time`` seconds, and the TDE and
+    injection parts are continuous anyway.
     """
 
-    def __init__(self, config: ControllerConfig):
-        config.validate()
-        n = config.n
-        self.config = config
+    def __init__(self, config: ControllerConfig | LawSetup):
+        setup = config if isinstance(config, LawSetup) else LawSetup(config)
+        n = setup.config.n
+        self.setup = setup           # the node swaps in a new LawSetup here
+        self._active = setup         # the setup the last step used
+        self._fade_from: LawSetup | None = None
+        self._fade_elapsed = 0.0
         self._q1 = np.zeros(n)       # q at t - L
         self._q2 = np.zeros(n)       # q at t - 2L
         self._dt1 = 0.0              # interval between t - 2L and t - L, s
@@ -62,6 +101,13 @@ class TdeController:
         self.effort = np.zeros(n)
         self.saturated = np.zeros(n, dtype=bool)
         self._tmp = np.zeros(n)
+        self._c = np.zeros(n)
+        self._c_old = np.zeros(n)
+
+    @property
+    def config(self) -> ControllerConfig:
+        """Return the configuration of the current setup."""
+        return self.setup.config
 
     def reset(self, q0: Sequence[float], tau0: Sequence[float] | None = None) -> None:
         """
@@ -78,6 +124,8 @@ class TdeController:
         self._tau1[:] = 0.0 if tau0 is None else tau0
         self._e_int[:] = 0.0
         self._fresh = True
+        self._active = self.setup
+        self._fade_from = None
 
     def step(self, q: np.ndarray, dt: float, q_d: np.ndarray, dq_d: np.ndarray,
              ddq_d: np.ndarray) -> np.ndarray:
@@ -87,10 +135,14 @@ class TdeController:
         ``q_d``, ``dq_d``, ``ddq_d`` are the reference at this sample. Returns ``effort``
         (N m, clipped to the effort limits); the array is owned by the controller.
         """
-        cfg = self.config
-        kp = cfg.kp
-        kd = cfg.kd
-        m_bar = cfg.m_bar
+        setup = self.setup  # read once: the whole step uses one consistent setup
+        if setup is not self._active:
+            self._fade_from = self._active
+            self._fade_elapsed = 0.0
+            self._active = setup
+        kp = setup.kp
+        kd = setup.kd
+        m_bar = setup.m_bar
         dt1 = self._dt1 if self._dt1 > 0.0 else dt
         # Backward-difference velocity and eq. (18) at t - L on unequal intervals.
         np.subtract(q, self._q1, out=self.dq)
@@ -115,12 +167,11 @@ class TdeController:
         np.multiply(m_bar, self.ddq_prev, out=self.tde)
         np.subtract(self._tau1, self.tde, out=self.tde)
         self.injection[:] = m_bar * (ddq_d + kd * self.de + kp * self.e)
-        self.compensator[:] = 0.0
+        self._compensate(setup, dt)
         np.add(self.tde, self.injection, out=self.effort_unsaturated)
         self.effort_unsaturated += self.compensator
 
-        limits = cfg.effort_limits
-        np.clip(self.effort_unsaturated, np.negative(limits), limits, out=self.effort)
+        np.clip(self.effort_unsaturated, setup.neg_limits, setup.limits, out=self.effort)
         np.not_equal(self.effort, self.effort_unsaturated, out=self.saturated)
 
         self._q2[:] = self._q1
@@ -130,3 +181,21 @@ class TdeController:
         # The TDE needs the torque that really acted, so it remembers the clipped one.
         self._tau1[:] = self.effort
         return self.effort
+
+    def _compensate(self, setup: LawSetup, dt: float) -> None:
+        """Write Mbar K c(s) into ``self.compensator``, cross-faded after a setup change."""
+        setup.compensator.evaluate(self.s, self._c)
+        np.multiply(setup.m_bar_k, self._c, out=self.compensator)
+        old = self._fade_from
+        if old is None:
+            return
+        self._fade_elapsed += dt
+        alpha = self._fade_elapsed / setup.switch_time if setup.switch_time > 0.0 else 1.0
+        if alpha >= 1.0:
+            self._fade_from = None
+            return
+        old.compensator.evaluate(self.s, self._c_old)
+        self._c_old *= old.m_bar_k
+        self.compensator *= alpha
+        self._c_old *= 1.0 - alpha
+        self.compensator += self._c_old

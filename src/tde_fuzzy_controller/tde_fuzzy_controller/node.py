@@ -2,61 +2,44 @@
 ROS 2 node ``tde_fuzzy_controller``: JointState in, effort commands out, at 500 Hz.
 
 The node only converts messages and parameters to calls of the ROS-free core
-(:mod:`.laws`, :mod:`.trajectory`) and back. Each JointState that is new and at least one
-control period after the last one processed triggers one control step; a faster stream is
-decimated. The step is event-driven, so in lockstep with the simulator the loop runs as fast as
-the two processes can answer each other.
+(:mod:`.laws`, :mod:`.trajectory`, :mod:`.fis`) and back. Each JointState that is new and at
+least one control period after the last one processed triggers one control step; a faster
+stream is decimated. The step is event-driven, so in lockstep with the simulator the loop runs
+as fast as the two processes can answer each other.
+
+Threads: like ros2_control's controller manager, the control path runs apart from parameter
+handling. The node ``tde_fuzzy_controller`` owns the parameters; its subscriptions and
+publishers live on a companion node ``tde_fuzzy_controller_control``, spun by its own executor
+in its own thread. A parameter change is validated and its FIS tables are built in the
+parameter thread while the control thread goes on with the old settings; the new settings are
+then swapped in as one object, which the next control step picks up.
 """
 
 from __future__ import annotations
 
-import math
 import sys
+import threading
 import time
 
 import numpy as np
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from tde_msgs.msg import ControllerState
 
-from .config import ControllerConfig, LAWS
+from .fis import FisConfig
+from .fis_io import read_fis
 from .laws import TdeController
-from .trajectory import ProfileConfig, QuinticProfile
+from .parameters import build_settings, FIS_FILE, fis_parameters, PARAMETERS, Settings
+from .trajectory import QuinticProfile
 
 __all__ = ['TdeFuzzyControllerNode', 'main']
-
-_DEFAULTS = ControllerConfig()
-_INITIAL_EFFORT = ('joint_state', 'zero')
-
-# name -> (default, description, read_only)
-_PARAMETERS = {
-    'joints': (list(_DEFAULTS.joints),
-               'Joint names; order of every per-joint parameter and of the published efforts.',
-               True),
-    'law': (_DEFAULTS.law, f'Control law: one of {", ".join(LAWS)}.', False),
-    'kp': (list(_DEFAULTS.kp), 'KP of the desired error dynamics, 1/s^2, per joint.', False),
-    'kd': (list(_DEFAULTS.kd), 'KD of the desired error dynamics, 1/s, per joint.', False),
-    'm_bar': (list(_DEFAULTS.m_bar), 'Diagonal of the constant inertia M-bar, kg m^2.', False),
-    'effort_limits': (list(_DEFAULTS.effort_limits),
-                      'Symmetric torque limits, N m, per joint: efforts are clipped to them.',
-                      False),
-    'control_rate': (500.0, 'Control rate, Hz (L = 1/rate); faster states are decimated.',
-                     False),
-    'initial_effort': ('joint_state',
-                       'Seed of tau(t-L) at activation: joint_state (the effort the robot '
-                       'reports, so the arm does not sag) or zero.', False),
-    'trajectory.targets_deg': (list(_DEFAULTS.trajectory.targets_deg),
-                               'Built-in reference: displacements, deg, each visited out and '
-                               'back from the activation position.', False),
-    'trajectory.move_duration': (_DEFAULTS.trajectory.move_duration,
-                                 'Built-in reference: duration of each quintic move, s.', False),
-}
 
 
 def _stamp_seconds(stamp) -> float:
@@ -68,15 +51,14 @@ class TdeFuzzyControllerNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('tde_fuzzy_controller', **kwargs)
-        for name, (default, description, read_only) in _PARAMETERS.items():
-            self.declare_parameter(name, default, ParameterDescriptor(
-                description=description, read_only=read_only))
-        values = {name: self.get_parameter(name).value for name in _PARAMETERS}
-        config, extra = self._build(values)  # raises on a bad YAML: the node does not start
-        self._config = config
-        self._period = 1.0 / extra['control_rate']
-        self._initial_effort = extra['initial_effort']
-        self._core = TdeController(config)
+        for name, spec in PARAMETERS.items():
+            self.declare_parameter(name, spec.default, ParameterDescriptor(
+                description=spec.description, additional_constraints=spec.constraints,
+                read_only=spec.read_only))
+        self._declare_fis_parameters()
+        self._settings: Settings = build_settings(self._values())  # raises on a bad YAML
+        config = self._settings.config
+        self._core = TdeController(self._settings.setup)
         self._profile: QuinticProfile | None = None
         n = config.n
         self._q = np.zeros(n)
@@ -92,59 +74,122 @@ class TdeFuzzyControllerNode(Node):
         self.rejected = 0
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
+        # The control path: its own node, executor and thread.
+        self._control = rclpy.create_node(f'{self.get_name()}_control',
+                                          namespace=self.get_namespace(),
+                                          context=self.context,
+                                          start_parameter_services=False)
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        self._cmd_pub = self.create_publisher(
+        self._cmd_pub = self._control.create_publisher(
             Float64MultiArray, 'effort_controller/commands', qos)
-        self._state_pub = self.create_publisher(
-            ControllerState, '~/state', QoSProfile(depth=100))
-        self._sub = self.create_subscription(JointState, 'joint_states', self._on_joint_state,
-                                             qos)
+        self._state_pub = self._control.create_publisher(
+            ControllerState, f'{self.get_fully_qualified_name()}/state', QoSProfile(depth=100))
+        self._sub = self._control.create_subscription(
+            JointState, 'joint_states', self._on_joint_state, qos)
         self._cmd = Float64MultiArray()
         self._cmd.data = [0.0] * n
         self._state = ControllerState()
         self._state.joint_names = list(config.joints)
+        self._executor = SingleThreadedExecutor(context=self.context)
+        self._executor.add_node(self._control)
+        self._thread = threading.Thread(target=self._spin_control, name='control',
+                                        daemon=True)
+        self._thread.start()
         self.get_logger().info(
-            f'law={config.law} joints={list(config.joints)} rate={extra["control_rate"]} Hz; '
-            'waiting for /joint_states')
+            f'law={config.law} joints={list(config.joints)} rate={1.0 / self._settings.period} '
+            'Hz; waiting for joint_states')
+
+    def _spin_control(self) -> None:
+        try:
+            self._executor.spin()
+        except ExternalShutdownException:
+            pass
+
+    def destroy_node(self):
+        """Stop the control thread, then destroy both nodes."""
+        self._executor.shutdown()
+        self._thread.join(timeout=2.0)
+        self._control.destroy_node()
+        return super().destroy_node()
 
     # -- parameters -------------------------------------------------------------------------
 
-    @staticmethod
-    def _build(values: dict) -> tuple[ControllerConfig, dict]:
-        """Build and validate a configuration from parameter values; raise ValueError."""
-        def floats(name):
-            return tuple(float(v) for v in values[name])
-        config = ControllerConfig(
-            joints=tuple(values['joints']), law=values['law'], kp=floats('kp'),
-            kd=floats('kd'), m_bar=floats('m_bar'), effort_limits=floats('effort_limits'),
-            trajectory=ProfileConfig(targets_deg=floats('trajectory.targets_deg'),
-                                     move_duration=float(values['trajectory.move_duration'])))
-        config.validate()
-        rate = float(values['control_rate'])
-        if not (math.isfinite(rate) and rate > 0.0):
-            raise ValueError(f'control_rate = {rate}: must be a finite number > 0 Hz')
-        if values['initial_effort'] not in _INITIAL_EFFORT:
-            raise ValueError(f'initial_effort = {values["initial_effort"]!r}: choose one of '
-                             f'{", ".join(_INITIAL_EFFORT)}')
-        return config, {'control_rate': rate, 'initial_effort': values['initial_effort']}
+    def _declare_fis_parameters(self) -> None:
+        """
+        Declare the ``fis.*`` parameters: the paper's FIS, or the file ``fis.file`` names.
+
+        A file given at start-up defines the FIS, set names included, and wins over any
+        ``fis.*`` value of the params YAML (logged).
+        """
+        path = self.declare_parameter(FIS_FILE, '', ParameterDescriptor(
+            description='MATLAB .fis file to load into the fis.* parameters (at start-up, or '
+                        'later with the same set names); empty: the parameters as given.'
+        )).value
+        fis = read_fis(path) if path else FisConfig.paper()
+        paper_sets = fis_parameters(FisConfig.paper())
+        for kind in ('input', 'output'):
+            list_name = f'fis.{kind}_sets'
+            value, description, read_only = fis_parameters(fis)[list_name]
+            names = self.declare_parameter(list_name, value, ParameterDescriptor(
+                description=description, read_only=read_only), ignore_override=bool(path)).value
+            for set_name in names:
+                name = f'fis.{kind}.{set_name}'
+                known = fis_parameters(fis).get(name) or paper_sets.get(name)
+                default = known[0] if known else Parameter.Type.DOUBLE_ARRAY
+                self.declare_parameter(name, default, ParameterDescriptor(
+                    description=f'{kind.capitalize()} set {set_name}: 3 points (triangle) or '
+                                '4 (trapezoid).'), ignore_override=bool(path))
+        for name, (value, description, read_only) in fis_parameters(fis).items():
+            if not self.has_parameter(name):
+                self.declare_parameter(name, value, ParameterDescriptor(
+                    description=description, read_only=read_only), ignore_override=bool(path))
+        if path:
+            self.get_logger().info(f'FIS loaded from {path} (fis.* values of the YAML ignored)')
+
+    def _values(self, changes=()) -> dict:
+        """Return the current parameter values, with ``changes`` applied."""
+        values = {name: p.value for name, p in self._parameters.items()}
+        for p in changes:
+            values[p.name] = p.value
+        return values
 
     def _on_set_parameters(self, params) -> SetParametersResult:
-        values = {name: self.get_parameter(name).value for name in _PARAMETERS}
-        for p in params:
-            if p.name in values:
-                values[p.name] = p.value
+        values = self._values(params)
         try:
-            config, extra = self._build(values)
-        except (ValueError, TypeError) as err:
+            if any(p.name == FIS_FILE for p in params) and values[FIS_FILE]:
+                values.update(self._file_values(values[FIS_FILE], values))
+            settings = build_settings(values)
+        except (ValueError, TypeError, OSError) as err:
             return SetParametersResult(successful=False, reason=str(err))
-        # One assignment each: the next control step sees either all old or all new values.
-        self._core.config = config
-        self._config = config
-        self._period = 1.0 / extra['control_rate']
-        self._initial_effort = extra['initial_effort']
-        if any(p.name.startswith('trajectory.') for p in params) and self._profile is not None:
+        self._settings = settings  # one assignment; the control thread picks it up
+        if any(p.name.startswith('trajectory.') for p in params) and self._active:
             self.get_logger().info('trajectory changed: applies at the next activation')
+        if any(p.name == FIS_FILE for p in params) and values[FIS_FILE]:
+            self._mirror_fis_file(values)
         return SetParametersResult(successful=True)
+
+    def _file_values(self, path: str, current: dict) -> dict:
+        """Return the fis.* values of a .fis file whose sets match the running FIS."""
+        from_file = {name: v[0] for name, v in fis_parameters(read_fis(path)).items()}
+        for list_name in ('fis.input_sets', 'fis.output_sets'):
+            if list(from_file[list_name]) != list(current[list_name]):
+                raise ValueError(
+                    f'{FIS_FILE}: {path} has {list_name} {list(from_file[list_name])}, the '
+                    f'running FIS {list(current[list_name])}; set names are fixed at '
+                    'start-up (restart the node with fis.file to change them)')
+        return from_file
+
+    def _mirror_fis_file(self, values: dict) -> None:
+        """Show the loaded file's values in the fis.* parameters, once this call returns."""
+        changed = [Parameter(name, value=values[name]) for name in values
+                   if name.startswith('fis.') and name != FIS_FILE and
+                   not name.endswith('_sets')]
+
+        def mirror():
+            timer.cancel()
+            self.destroy_timer(timer)
+            self.set_parameters(changed)
+        timer = self.create_timer(0.001, mirror)
 
     # -- control path -----------------------------------------------------------------------
 
@@ -152,9 +197,9 @@ class TdeFuzzyControllerNode(Node):
         """Copy the positions of our joints from ``msg`` into self._q; False if impossible."""
         if msg.name != self._index_names:
             try:
-                self._index = np.array([msg.name.index(j) for j in self._config.joints])
+                self._index = np.array([msg.name.index(j) for j in self._core.config.joints])
             except ValueError:
-                self._reject(f'joint_states lacks one of {list(self._config.joints)}: '
+                self._reject(f'joint_states lacks one of {list(self._core.config.joints)}: '
                              f'got {list(msg.name)}')
                 return False
             self._index_names = list(msg.name)
@@ -173,6 +218,9 @@ class TdeFuzzyControllerNode(Node):
         self.get_logger().warn(f'state rejected: {reason}', throttle_duration_sec=1.0)
 
     def _on_joint_state(self, msg: JointState) -> None:
+        settings = self._settings  # read once: one step, one consistent set of parameters
+        if settings.setup is not self._core.setup:
+            self._core.setup = settings.setup
         t = _stamp_seconds(msg.header.stamp)
         if self._t_last is not None:
             if t == self._t_last:
@@ -183,14 +231,14 @@ class TdeFuzzyControllerNode(Node):
             if t < self._t_last:
                 self._reject(f'stamp went backwards by {self._t_last - t:.6f} s')
                 return
-            if t - self._t_last < 0.9 * self._period:
+            if t - self._t_last < 0.9 * settings.period:
                 return  # decimate a faster stream to the control rate
         wall = time.perf_counter()
         if not self._map(msg):
             return
         if not self._active:
-            self._activate(msg, t)
-            dt = self._period
+            self._activate(msg, t, settings)
+            dt = settings.period
         else:
             dt = t - self._t_last
         self._profile.sample(t - self._t0, self._q_d, self._dq_d, self._ddq_d)
@@ -208,17 +256,16 @@ class TdeFuzzyControllerNode(Node):
         compute_time = time.perf_counter() - wall  # input check to command ready, no DDS
         self._cmd_pub.publish(self._cmd)
         self.steps += 1
-        self._publish_state(msg, dt, status, reason, compute_time)
+        self._publish_state(msg, dt, status, reason, compute_time, settings.config.law)
 
-    def _activate(self, msg: JointState, t: float) -> None:
+    def _activate(self, msg: JointState, t: float, settings: Settings) -> None:
         tau0 = None
-        if self._initial_effort == 'joint_state' and len(msg.effort) == len(msg.name):
+        if settings.initial_effort == 'joint_state' and len(msg.effort) == len(msg.name):
             effort = np.take(msg.effort, self._index)
             if np.isfinite(effort).all():
-                tau0 = np.clip(effort, np.negative(self._config.effort_limits),
-                               self._config.effort_limits)
+                tau0 = np.clip(effort, settings.setup.neg_limits, settings.setup.limits)
         self._core.reset(self._q, tau0)
-        self._profile = QuinticProfile(self._config.trajectory, self._q)
+        self._profile = QuinticProfile(settings.config.trajectory, self._q)
         self._t0 = t
         self._active = True
         self.get_logger().info(
@@ -226,11 +273,11 @@ class TdeFuzzyControllerNode(Node):
             f'tau(t-L) seeded from {"joint_states effort" if tau0 is not None else "zero"}')
 
     def _publish_state(self, msg: JointState, dt: float, status: int, reason: str,
-                       compute_time: float) -> None:
+                       compute_time: float, law: str) -> None:
         core = self._core
         st = self._state
         st.header.stamp = msg.header.stamp
-        st.law = self._config.law
+        st.law = law
         st.status = status
         st.status_reason = reason
         st.position_desired = self._q_d

@@ -4,7 +4,8 @@ import pathlib
 
 import yaml
 
-from tde_fuzzy_controller.node import _PARAMETERS
+from tde_fuzzy_controller.fis import FisConfig
+from tde_fuzzy_controller.parameters import FIS_FILE, fis_parameters, PARAMETERS
 
 YAML = pathlib.Path(__file__).resolve().parents[1] / 'config' / 'controller.yaml'
 
@@ -20,6 +21,9 @@ def _flatten(tree, prefix=''):
 def test_yaml_and_node_defaults_agree():
     with open(YAML) as f:
         params = dict(_flatten(yaml.safe_load(f)['tde_fuzzy_controller']['ros__parameters']))
-    assert set(params) == set(_PARAMETERS)
-    for name, (default, _, _) in _PARAMETERS.items():
+    expected = {name: spec.default for name, spec in PARAMETERS.items()}
+    expected.update({name: v[0] for name, v in fis_parameters(FisConfig.paper()).items()})
+    expected[FIS_FILE] = ''
+    assert set(params) == set(expected)
+    for name, default in expected.items():
         assert params[name] == default, name

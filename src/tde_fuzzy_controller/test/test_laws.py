@@ -57,7 +57,8 @@ def test_second_tdc_step_by_hand():
 
 
 def test_unequal_intervals_use_the_general_second_difference():
-    c = _controller(joints=('a',), kp=(0.0,), kd=(0.0,), m_bar=(1.0,), effort_limits=(1e9,))
+    c = _controller(joints=('a',), kp=(0.0,), kd=(0.0,), m_bar=(1.0,), effort_limits=(1e9,),
+                    k=(0.0,), gamma=(0.4,))
     c.reset([0.0], tau0=[0.0])
     z = np.zeros(1)
     # q = t^2 / 2 sampled at t = 0, 0.002, 0.005: ddq is 1 whatever the intervals.
@@ -136,3 +137,96 @@ def test_tdc_with_unseeded_tde_sags_then_recovers():
 def test_invalid_config_is_rejected(kwargs, match):
     with pytest.raises(ValueError, match=match):
         ControllerConfig(**kwargs).validate()
+
+
+def _two_steps(law, **kwargs):
+    """Activate, then one step with a known error; return the controller after step 2."""
+    c = _controller(law=law, **kwargs)
+    c.reset([0.0, 0.0, 0.0], tau0=[0.0, 0.0, 0.0])
+    z = np.zeros(3)
+    c.step(z.copy(), L, z, z, z)
+    q_d = np.array([0.01, -0.02, 0.0])
+    c.step(z.copy(), L, q_d, z, z)
+    return c
+
+
+def test_every_law_computes_the_same_sliding_variable():
+    # s after step 2 with e(0) = de(0) = 0, e = q_d, de = 0:
+    # s = KD e + KP * L/2 * e = (20 + 0.1) e
+    for law in ('tdc', 'tde_ivf', 'tde_tsm', 'tde_fuzzy'):
+        c = _two_steps(law)
+        np.testing.assert_allclose(c.s, [0.201, -0.402, 0.0], err_msg=law)
+
+
+def test_tdc_has_no_compensator():
+    c = _two_steps('tdc')
+    np.testing.assert_array_equal(c.compensator, 0.0)
+
+
+def test_ivf_compensator_by_hand():
+    c = _two_steps('tde_ivf')
+    # Mbar K s = (0.789 * 10 * 0.201, 0.713 * 15 * -0.402, 0)
+    np.testing.assert_allclose(c.compensator, [1.585890, -4.299390, 0.0], rtol=1e-12)
+    np.testing.assert_allclose(c.effort, c.tde + c.injection + c.compensator)
+
+
+def test_tsm_compensator_by_hand():
+    c = _two_steps('tde_tsm')
+    # Mbar K |s|^0.4 sgn s: 0.201^0.4 = exp(0.4 ln 0.201) = 0.526355, 0.402^0.4 = 0.694515
+    expected = [0.789 * 10 * 0.201 ** 0.4, -0.713 * 15 * 0.402 ** 0.4, 0.0]
+    np.testing.assert_allclose(c.compensator, expected, rtol=1e-12)
+    assert c.compensator[0] == pytest.approx(7.89 * 0.526355, abs=1e-5)
+
+
+def test_fuzzy_compensator_uses_the_fis():
+    from tde_fuzzy_controller.fis import FisConfig, MamdaniFis
+    c = _two_steps('tde_fuzzy')
+    fis = MamdaniFis(FisConfig.paper())
+    expected = np.array([0.789 * 10, 0.713 * 15, 0.357 * 20]) * \
+        np.array([fis.evaluate(0.201), fis.evaluate(-0.402), fis.evaluate(0.0)])
+    np.testing.assert_allclose(c.compensator, expected, rtol=1e-12)
+    assert c.compensator[0] > 0.0 > c.compensator[1]
+    assert c.compensator[2] == 0.0
+
+
+def _run_and_switch(switch_time, new_law='tdc', n_before=5, n_after=40):
+    """Drive a controller with a constant error, switch law, record the compensator torque."""
+    from dataclasses import replace
+    from tde_fuzzy_controller.laws import LawSetup
+    c = _controller(law='tde_ivf', law_switch_time=switch_time)
+    c.reset([0.0, 0.0, 0.0], tau0=[0.0, 0.0, 0.0])
+    z = np.zeros(3)
+    q_d = np.array([0.01, 0.01, 0.01])
+    history = []
+    for k in range(n_before + n_after):
+        if k == n_before:
+            c.setup = LawSetup(replace(c.config, law=new_law))
+        c.step(z.copy(), L, q_d if k else z, z, z)
+        history.append(c.compensator.copy())
+    return np.array(history), c
+
+
+def test_switching_law_cross_fades_the_compensator_torque():
+    history, _ = _run_and_switch(0.05)
+    before = history[4]
+    # The first step under the new setup keeps 1 - L/T = 96 % of the old (IVF) torque.
+    assert np.all(history[5] > 0.9 * before)
+    steps = np.abs(np.diff(history[4:], axis=0))
+    # No step changes the compensator torque by more than its size over the fade (25
+    # steps) plus the growth of s; an abrupt switch would drop it by `before` at once.
+    assert steps.max() < 0.1 * before.max()
+    # After the fade (25 steps) the TDC compensator is exactly zero.
+    np.testing.assert_array_equal(history[5 + 25:], 0.0)
+
+
+def test_switching_with_zero_fade_time_is_immediate():
+    history, _ = _run_and_switch(0.0)
+    assert np.all(history[4] > 0.0)
+    np.testing.assert_array_equal(history[5:], 0.0)
+
+
+def test_s_is_not_reset_by_a_law_switch():
+    _, switched = _run_and_switch(0.05, new_law='tde_tsm')
+    history, same = _run_and_switch(0.05, new_law='tde_ivf')
+    # Same errors, so the same s whatever the law (the arm does not move in this test).
+    np.testing.assert_allclose(switched.s, same.s)

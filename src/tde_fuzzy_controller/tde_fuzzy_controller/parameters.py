@@ -1,0 +1,145 @@
+"""
+The controller's ROS parameters, as plain data: names, defaults, descriptions, validation.
+
+No rclpy here: :func:`build_settings` turns a dict of parameter values into validated
+:class:`Settings` (raising ValueError with a reason that names the parameter), so the same
+rules apply to a params YAML, to ``ros2 param set`` and to the tests.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+from typing import Any, Mapping
+
+from .config import ControllerConfig, LAWS
+from .fis import DEFUZZIFIERS, FisConfig
+from .fis_io import from_parameters, to_parameters
+from .laws import LawSetup
+from .trajectory import ProfileConfig
+
+__all__ = ['INITIAL_EFFORT', 'PARAMETERS', 'FIS_FILE', 'Settings', 'build_settings',
+           'fis_parameters']
+
+_DEFAULTS = ControllerConfig()
+INITIAL_EFFORT = ('joint_state', 'zero')
+FIS_FILE = 'fis.file'
+
+
+@dataclass(frozen=True)
+class Spec:
+    """One parameter: default value, description, constraint text, read-only flag."""
+
+    default: Any
+    description: str
+    constraints: str = ''
+    read_only: bool = False
+
+
+PARAMETERS: dict[str, Spec] = {
+    'joints': Spec(list(_DEFAULTS.joints), 'Joint names: the order of every per-joint '
+                   'parameter and of the published efforts.', 'unique names', True),
+    'law': Spec(_DEFAULTS.law, 'Control law.', f'one of {", ".join(LAWS)}'),
+    'kp': Spec(list(_DEFAULTS.kp), 'KP of the desired error dynamics, 1/s^2, per joint.',
+               'one value >= 0 per joint'),
+    'kd': Spec(list(_DEFAULTS.kd), 'KD of the desired error dynamics, 1/s, per joint.',
+               'one value >= 0 per joint'),
+    'm_bar': Spec(list(_DEFAULTS.m_bar), 'Diagonal of the constant inertia M-bar, kg m^2.',
+                  'one value > 0 per joint'),
+    'effort_limits': Spec(list(_DEFAULTS.effort_limits), 'Symmetric torque limits, N m: '
+                          'every published effort is clipped to them.',
+                          'one value > 0 per joint'),
+    'k': Spec(list(_DEFAULTS.k), 'Compensator gain K, 1/s, per joint: the torque term is '
+              'Mbar K c(s).', 'one value >= 0 per joint'),
+    'gamma': Spec(list(_DEFAULTS.gamma), 'TDE-TSM exponent: c(s) = |s|^gamma sgn(s).',
+                  'one value in (0, 1] per joint'),
+    'law_switch_time': Spec(_DEFAULTS.law_switch_time, 'Cross-fade time of the compensator '
+                            'torque after a change of law or compensator parameters, s.',
+                            '>= 0'),
+    'control_rate': Spec(500.0, 'Control rate, Hz (L = 1/rate); a faster joint state stream '
+                         'is decimated.', '> 0'),
+    'initial_effort': Spec('joint_state', 'Seed of tau(t-L) at activation: joint_state (the '
+                           'effort the robot reports, so the arm does not sag) or zero.',
+                           ' or '.join(INITIAL_EFFORT)),
+    'trajectory.targets_deg': Spec(list(_DEFAULTS.trajectory.targets_deg),
+                                   'Built-in reference: displacements, deg, each visited out '
+                                   'and back from the activation position.', 'finite'),
+    'trajectory.move_duration': Spec(_DEFAULTS.trajectory.move_duration,
+                                     'Built-in reference: duration of each quintic move, s.',
+                                     '> 0'),
+}
+
+_FIS_DESCRIPTIONS = {
+    'fis.input_sets': ('Names of the input fuzzy sets, in order (fixed at start-up).', True),
+    'fis.output_sets': ('Names of the output fuzzy sets, in order (fixed at start-up).', True),
+    'fis.rules': ("Rules 'INPUT_SET:OUTPUT_SET', one per input set at most.", False),
+    'fis.input_range': ('Input universe [lo, hi]; s / input_scale is clipped to it.', False),
+    'fis.output_range': ('Output universe [lo, hi] of the centroid.', False),
+    'fis.input_scale': ('s is divided by this before the FIS, rad/s.', False),
+    'fis.defuzzifier': (f'One of {", ".join(DEFUZZIFIERS)} (exact, or MATLAB evalfis\' '
+                        '101-point sum).', False),
+    'fis.allow_unstable': ('Accept a FIS that violates x fuzzy(x) > 0 (the condition of the '
+                           "paper's stability argument).", False),
+}
+
+
+def fis_parameters(config: FisConfig) -> dict[str, tuple[Any, str, bool]]:
+    """Return ``name -> (value, description, read_only)`` of the FIS parameters."""
+    out = {}
+    for name, value in to_parameters(config).items():
+        if name in _FIS_DESCRIPTIONS:
+            description, read_only = _FIS_DESCRIPTIONS[name]
+        else:
+            kind, set_name = name.split('.')[1:]
+            description = (f'{kind.capitalize()} set {set_name}: 3 points (triangle a, b, c) '
+                           'or 4 (trapezoid a, b, c, d).')
+            read_only = False
+        out[name] = (value, description, read_only)
+    return out
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Everything the node's control path reads, swapped in as one object."""
+
+    setup: LawSetup
+    period: float
+    initial_effort: str
+
+    @property
+    def config(self) -> ControllerConfig:
+        """Return the controller configuration."""
+        return self.setup.config
+
+
+def _floats(values: Mapping[str, Any], name: str) -> tuple[float, ...]:
+    try:
+        return tuple(float(v) for v in values[name])
+    except (TypeError, ValueError):
+        raise ValueError(f'{name}: expected a list of numbers, got {values[name]!r}') from None
+
+
+def build_settings(values: Mapping[str, Any]) -> Settings:
+    """
+    Return validated settings from parameter values (the FIS tables are built here).
+
+    ``values`` maps every name of :data:`PARAMETERS` and the ``fis.*`` names to their
+    values. Raises ValueError naming the parameter that is wrong.
+    """
+    fis_values = {k: v for k, v in values.items() if k.startswith('fis.') and k != FIS_FILE}
+    config = ControllerConfig(
+        joints=tuple(values['joints']), law=values['law'], kp=_floats(values, 'kp'),
+        kd=_floats(values, 'kd'), m_bar=_floats(values, 'm_bar'),
+        effort_limits=_floats(values, 'effort_limits'), k=_floats(values, 'k'),
+        gamma=_floats(values, 'gamma'), law_switch_time=float(values['law_switch_time']),
+        fis=from_parameters(fis_values),
+        trajectory=ProfileConfig(targets_deg=_floats(values, 'trajectory.targets_deg'),
+                                 move_duration=float(values['trajectory.move_duration'])))
+    rate = float(values['control_rate'])
+    if not (math.isfinite(rate) and rate > 0.0):
+        raise ValueError(f'control_rate = {rate}: must be a finite number > 0 Hz')
+    if values['initial_effort'] not in INITIAL_EFFORT:
+        raise ValueError(f'initial_effort = {values["initial_effort"]!r}: choose one of '
+                         f'{", ".join(INITIAL_EFFORT)}')
+    return Settings(setup=LawSetup(config), period=1.0 / rate,
+                    initial_effort=values['initial_effort'])
