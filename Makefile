@@ -37,6 +37,7 @@ test: build
 
 bench: build
 	$(RUN) python benchmarks/closed_loop_bench.py
+	$(RUN) python benchmarks/fis_bench.py
 
 lock:
 	rm -rf .lock-venv && $(PYTHON) -m venv .lock-venv

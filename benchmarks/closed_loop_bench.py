@@ -8,7 +8,8 @@ Measures, on this machine, in one run:
      in /tde_fuzzy_controller/state;
   2. the same protocol in one process without ROS (model + controller core), for the cost of
      the physics and the law alone;
-  3. micro-benchmarks: the controller step (reference + law) and one physics substep.
+  3. micro-benchmarks: the controller step (reference + law) of every law, the controller
+     node's whole joint-state callback without the DDS publish, and one physics substep.
 
 Run with `make bench` (or tools/ws_env.sh python benchmarks/closed_loop_bench.py).
 """
@@ -61,6 +62,60 @@ def in_process_loop(duration=20.0, period=0.002, substeps=4):
     return wall, step_us, np.degrees(worst)
 
 
+def law_step_us(law, n=20000):
+    """Return percentiles of the core step (reference + law) of ``law``, us."""
+    cfg = ControllerConfig(law=law)
+    core = TdeController(cfg)
+    core.reset([0.0, 0.0, 0.0], [0.0, 20.0, 5.0])
+    profile = QuinticProfile(cfg.trajectory, [0.0, 0.0, 0.0])
+    q_d, dq_d, ddq_d = np.zeros(3), np.zeros(3), np.zeros(3)
+    samples = np.zeros(n)
+    for k in range(n):
+        q = 1e-4 * np.sin(0.01 * k) * np.array([1.0, 2.0, 3.0])
+        t0 = time.perf_counter()
+        profile.sample(k * 0.002, q_d, dq_d, ddq_d)
+        core.step(q, 0.002, q_d, dq_d, ddq_d)
+        samples[k] = (time.perf_counter() - t0) * 1e6
+    return _percentiles(samples)
+
+
+def node_callback_us(law, n=20000):
+    """
+    Return percentiles of the node's joint-state callback, and of its compute time, us.
+
+    The node is real (parameters, message conversion, checks, reference, law, state message);
+    only its two publishers are replaced by no-ops, so the number is the node's own work
+    without DDS. The compute time is what the node reports in its state message: from the
+    joint state to the torque ready (checks, reference, law), without filling the state.
+    """
+    import rclpy
+    from rclpy.parameter import Parameter
+    from sensor_msgs.msg import JointState
+    from tde_fuzzy_controller.node import TdeFuzzyControllerNode
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=99)
+    node = TdeFuzzyControllerNode(context=context,
+                                  parameter_overrides=[Parameter('law', value=law)])
+    node._cmd_pub.publish = lambda msg: None
+    node._state_pub.publish = lambda msg: None
+    msg = JointState()
+    msg.name = ['waist', 'shoulder', 'elbow']
+    msg.effort = [0.0, 20.0, 5.0]
+    samples = np.zeros(n)
+    compute = np.zeros(n)
+    for k in range(n):
+        ns = k * 2_000_000
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+        msg.position = (1e-4 * np.sin(0.01 * k) * np.array([1.0, 2.0, 3.0])).tolist()
+        t0 = time.perf_counter()
+        node._on_joint_state(msg)
+        samples[k] = (time.perf_counter() - t0) * 1e6
+        compute[k] = node._state.compute_time * 1e6
+    node.destroy_node()
+    rclpy.shutdown(context=context)
+    return _percentiles(samples), _percentiles(compute)
+
+
 def substep_us(n=20000):
     """Return the median wall time of one physics substep, us."""
     model = PumaModel(RobotParams())
@@ -106,15 +161,27 @@ def main():
     print(f'    max error [deg] {np.round(worst, 5).tolist()} '
           f'(DDS run: {np.round(run.max_error_deg(), 5).tolist()})')
 
+    laws = {}
+    print('\n[3] per law, in process, median / p99 us: core step (reference + law) | node '
+          'compute time (state to torque) | node callback without DDS publish')
+    for law in ('tdc', 'tde_ivf', 'tde_tsm', 'tde_fuzzy'):
+        core_us = law_step_us(law)
+        node_us, compute_us = node_callback_us(law)
+        laws[law] = {'core_step_us': core_us, 'node_compute_us': compute_us,
+                     'node_callback_us': node_us}
+        print(f'    {law:<10} {core_us["median"]:5.1f} / {core_us["p99"]:5.1f} | '
+              f'{compute_us["median"]:5.1f} / {compute_us["p99"]:5.1f} | '
+              f'{node_us["median"]:5.1f} / {node_us["p99"]:5.1f}')
     sub = substep_us()
-    print(f'\n[3] physics substep (0.5 ms, armature + friction): median {sub["median"]:.1f} us, '
+    print(f'    physics substep (0.5 ms, armature + friction): median {sub["median"]:.1f} us, '
           f'p99 {sub["p99"]:.1f} us')
 
     os.makedirs(os.path.dirname(args.json) or '.', exist_ok=True)
     with open(args.json, 'w') as f:
         json.dump({'machine': {'node': platform.node(), 'cores': os.cpu_count(),
                                'python': platform.python_version()},
-                   'dds_lockstep': dds, 'in_process': local, 'substep_us': sub}, f, indent=2)
+                   'dds_lockstep': dds, 'in_process': local, 'laws': laws,
+                   'substep_us': sub}, f, indent=2)
     print(f'\nwritten: {args.json}')
 
 

@@ -31,7 +31,7 @@ from matplotlib.figure import Figure
 import numpy as np
 
 from .fis import FisConfig, MamdaniFis, membership
-from .fis_io import from_parameters, read_fis
+from .fis_io import from_parameters, read_fis, write_fis
 
 __all__ = ['main', 'load_parameters_yaml', 'surface_table']
 
@@ -171,6 +171,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument('--points', type=int, default=2001,
                         help='rows of the CSV over the input universe (default 2001)')
     parser.add_argument('--out-dir', default='.', help='output directory (default .)')
+    parser.add_argument('--export-fis', metavar='OUT.fis',
+                        help='also write the FIS as a MATLAB .fis file (e.g. from --params)')
     args = parser.parse_args(argv)
     if args.points < 2:
         parser.error('--points must be at least 2')
@@ -184,6 +186,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         else:
             config = FisConfig.paper()
         fis = MamdaniFis(config)
+        if args.export_fis:
+            write_fis(config, args.export_fis)
+            print(args.export_fis)
     except (OSError, ValueError) as error:
         print(f'fis_surface: error: {error}', file=sys.stderr)
         return 1

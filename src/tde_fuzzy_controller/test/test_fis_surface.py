@@ -111,3 +111,16 @@ def test_bad_arguments_exit_2(tmp_path):
             main(argv + ['--out-dir', str(tmp_path)])
         assert exc.value.code == 2
     assert main(['--fis', str(tmp_path / 'missing.fis')]) == 1
+
+
+def test_export_fis_from_a_params_yaml(tmp_path):
+    from tde_fuzzy_controller.fis_io import read_fis
+    params = tmp_path / 'controller.yaml'
+    params.write_text('tde_fuzzy_controller:\n  ros__parameters:\n    fis:\n'
+                      '      input:\n        Zero: [-0.2, 0.0, 0.2]\n')
+    exported = tmp_path / 'tuned.fis'
+    _run(tmp_path, '--params', str(params), '--export-fis', str(exported))
+    config = read_fis(exported)
+    assert dict(config.input_sets)['Zero'] == (-0.2, 0.0, 0.2)
+    assert config == FisConfig.paper(input_sets=tuple(
+        (n, (-0.2, 0.0, 0.2) if n == 'Zero' else p) for n, p in FisConfig.paper().input_sets))
