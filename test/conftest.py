@@ -16,24 +16,25 @@ def unique_domain_id(offset: int) -> int:
     return 50 + offset
 
 
+def _installed_parameters(package: str, file: str, node: str) -> dict:
+    """Return the ros__parameters of ``node`` in the installed ``package`` config ``file``."""
+    from ament_index_python.packages import get_package_share_directory
+    path = os.path.join(get_package_share_directory(package), 'config', file)
+    with open(path) as f:
+        return yaml.safe_load(f)[node]['ros__parameters']
+
+
 @pytest.fixture(scope='session')
 def simulator_params():
     """Return the installed simulator YAML as a dict of parameters."""
-    from ament_index_python.packages import get_package_share_directory
-    path = os.path.join(get_package_share_directory('puma_sim_bridge'), 'config',
-                        'simulator.yaml')
-    with open(path) as f:
-        return yaml.safe_load(f)['puma_sim']['ros__parameters']
+    return _installed_parameters('puma_sim_bridge', 'simulator.yaml', 'puma_sim')
 
 
 @pytest.fixture(scope='session')
 def controller_params():
     """Return the installed controller YAML as a dict of parameters."""
-    from ament_index_python.packages import get_package_share_directory
-    path = os.path.join(get_package_share_directory('tde_fuzzy_controller'), 'config',
-                        'controller.yaml')
-    with open(path) as f:
-        return yaml.safe_load(f)['tde_fuzzy_controller']['ros__parameters']
+    return _installed_parameters('tde_fuzzy_controller', 'controller.yaml',
+                                 'tde_fuzzy_controller')
 
 
 _LAWS = ('tdc', 'tde_ivf', 'tde_tsm', 'tde_fuzzy')
