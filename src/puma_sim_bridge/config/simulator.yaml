@@ -26,3 +26,4 @@ puma_sim:
     command_timeout: 0.01          # s, realtime: older command -> zero torque
     lockstep_resend_timeout: 1.0   # s, lockstep: re-send the state if no command came
     hold_at_start: true            # brake holds the arm until the first command
+    autostart: true                # false: wait for a call of /puma_sim/start

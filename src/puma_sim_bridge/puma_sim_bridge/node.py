@@ -43,11 +43,12 @@ import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
 from tde_msgs.msg import GroundTruth
 from tde_msgs.srv import ResetSimulation
 
@@ -81,6 +82,8 @@ _NODE_PARAMETERS = {
     'lockstep_resend_timeout': (1.0, 'lockstep: re-send the state after this wall time, s, '
                                      'without a command.'),
     'hold_at_start': (True, 'Hold the arm at rest (brake) until the first command.'),
+    'autostart': (True, 'Start at once; false: wait for a call of ~/start (e.g. a recorder '
+                        'that must not miss the first state).'),
 }
 
 
@@ -145,10 +148,16 @@ class PumaSimNode(Node):
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self._js_pub = self.create_publisher(JointState, 'joint_states', qos)
         self._clock_pub = self.create_publisher(Clock, '/clock', QoSProfile(depth=10))
-        self._gt_pub = self.create_publisher(GroundTruth, '~/ground_truth', QoSProfile(depth=100))
+        # Diagnostics keep their last 100 messages for late-joining readers (a recorder).
+        diagnostics = QoSProfile(depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self._gt_pub = self.create_publisher(GroundTruth, '~/ground_truth', diagnostics)
         self._cmd_sub = self.create_subscription(
             Float64MultiArray, 'effort_controller/commands', self._on_command, qos)
         self.create_service(ResetSimulation, '~/reset', self._on_reset)
+        self._started = threading.Event()
+        if p['autostart']:
+            self._started.set()
+        self.create_service(Trigger, '~/start', self._on_start)
         self._js = JointState()
         self._js.name = self._names
         self._gt = GroundTruth()
@@ -272,8 +281,9 @@ class PumaSimNode(Node):
     def _lockstep_watch(self) -> None:
         with self._lock:
             if self._published_k < 0:
-                # Publish the first state once somebody listens and somebody commands.
-                if self._js_pub.get_subscription_count() > 0 and \
+                # Publish the first state once started, somebody listens and somebody
+                # commands.
+                if self._started.is_set() and self._js_pub.get_subscription_count() > 0 and \
                         self._cmd_sub.get_publisher_count() > 0:
                     self._publish()
                     self._last_cmd_wall = time.monotonic()
@@ -291,7 +301,16 @@ class PumaSimNode(Node):
                 self._publish()
                 self._last_cmd_wall = time.monotonic()
 
+    def _on_start(self, request, response):
+        response.success = not self._started.is_set()
+        response.message = 'started' if response.success else 'already running'
+        self._started.set()
+        return response
+
     def _realtime_loop(self) -> None:
+        while not self._started.wait(0.1):
+            if not (self._running and self.context.ok()):
+                return
         next_wall = time.monotonic()
         while self._running and self.context.ok():
             with self._lock:

@@ -189,3 +189,16 @@ def test_realtime_reset_brakes_the_arm_until_a_new_command(harness):
     np.testing.assert_allclose(harness.states[-1].position, [0.0, 0.3, 0.0], atol=1e-5)
     stamps = [_stamp(m) for m in harness.states]
     assert stamps == sorted(stamps)
+
+
+@pytest.mark.parametrize('harness', [{'autostart': False}], indirect=True)
+def test_without_autostart_the_first_state_waits_for_the_start_call(harness):
+    from std_srvs.srv import Trigger
+    assert not harness.spin_until(lambda: len(harness.states) >= 1, timeout=0.5)
+    client = harness.node.create_client(Trigger, '/puma_sim/start')
+    assert client.wait_for_service(timeout_sec=5.0)
+    future = client.call_async(Trigger.Request())
+    assert harness.spin_until(future.done)
+    assert future.result().success
+    assert harness.spin_until(lambda: len(harness.states) >= 1)
+    assert _stamp(harness.states[0]) == 0.0

@@ -107,7 +107,8 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
     ``duration`` within ``wall_timeout`` s.
     """
     import rclpy
-    from rclpy.qos import QoSProfile
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+    from std_srvs.srv import Trigger
     from tde_msgs.msg import ControllerState, GroundTruth
 
     if domain_id is None:  # a domain of its own (ROS uses 0..101 on Linux; 0 is the default)
@@ -117,7 +118,8 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
                ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_LOG_DIR=log_dir,
                PYTHONUNBUFFERED='1')
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    sim_overrides = {'mode': 'lockstep', **(sim_params or {})}
+    # The simulator waits for our start call, so that this monitor sees state 0.
+    sim_overrides = {'mode': 'lockstep', 'autostart': False, **(sim_params or {})}
     ctrl_overrides = {'law': law, **(controller_params or {})}
     commands = {
         'sim': _executable('puma_sim_bridge', 'sim') + _ros_args(
@@ -159,9 +161,11 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=domain_id)
     node = rclpy.create_node('closed_loop_monitor', context=context)
-    qos = QoSProfile(depth=2000)
-    node.create_subscription(ControllerState, '/tde_fuzzy_controller/state', on_state, qos)
-    node.create_subscription(GroundTruth, '/puma_sim/ground_truth', on_truth, qos)
+    qos = QoSProfile(depth=2000, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    subs = [node.create_subscription(ControllerState, '/tde_fuzzy_controller/state', on_state,
+                                     qos),
+            node.create_subscription(GroundTruth, '/puma_sim/ground_truth', on_truth, qos)]
+    start = node.create_client(Trigger, '/puma_sim/start')
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
     started = time.monotonic()
@@ -169,8 +173,14 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
     procs = {name: subprocess.Popen(cmd, env=env, stdout=logs[name], stderr=subprocess.STDOUT)
              for name, cmd in commands.items()}
     failure = None
+    start_sent = False
     try:
         while True:
+            if not start_sent:
+                # Start once both nodes are up and this monitor is matched with them.
+                if all(s.get_publisher_count() > 0 for s in subs) and start.service_is_ready():
+                    start.call_async(Trigger.Request())
+                    start_sent = True
             executor.spin_once(timeout_sec=0.1)
             if count[0] and rows['t'][count[0] - 1] - rows['t'][0] >= duration - 1e-9:
                 break

@@ -27,7 +27,7 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -82,8 +82,10 @@ class TdeFuzzyControllerNode(Node):
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self._cmd_pub = self._control.create_publisher(
             Float64MultiArray, 'effort_controller/commands', qos)
+        # Diagnostics keep their last 100 messages for late-joining readers (a recorder).
         self._state_pub = self._control.create_publisher(
-            ControllerState, f'{self.get_fully_qualified_name()}/state', QoSProfile(depth=100))
+            ControllerState, f'{self.get_fully_qualified_name()}/state',
+            QoSProfile(depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL))
         self._sub = self._control.create_subscription(
             JointState, 'joint_states', self._on_joint_state, qos)
         self._cmd = Float64MultiArray()
