@@ -65,3 +65,17 @@ tde_fuzzy_controller:
       # centroid: exact over the continuous output range; centroid_101: MATLAB evalfis.
       defuzzifier: centroid
       allow_unstable: false
+    # BASELINES (law: pid or ctc), not model-free. pid: what ros2_control's
+    # joint_trajectory_controller does with an effort interface, gains tuned on the
+    # simulated AT2 (benchmarks/baseline_tuning.py); the integrator is seeded with the
+    # reported holding effort. ctc: computed torque with the URDF's rigid-body model, the
+    # payload and rotor inertia it assumes, and no friction model; kp, kd as above.
+    pid:
+      p: [11110.7, 10432.3, 3909.2]
+      i: [444428.8, 417292.8, 175913.8]
+      d: [194.44, 260.81, 86.87]
+      i_clamp: [38.0, 38.0, 19.0]
+      ff_velocity_scale: [0.0, 0.0, 0.0]
+    ctc:
+      payload_mass: 3.0
+      armature: [0.5, 0.5, 0.25]

@@ -16,11 +16,11 @@ import signal
 import subprocess
 import tempfile
 import time
-from typing import Mapping
+from typing import Callable, Mapping
 
 import numpy as np
 
-__all__ = ['RunResult', 'run_closed_loop', 'format_value']
+__all__ = ['ClosedLoop', 'RunResult', 'run_closed_loop', 'format_value']
 
 
 def format_value(value) -> str:
@@ -94,6 +94,126 @@ def _share_file(package: str, *parts: str) -> str:
     return os.path.join(get_package_share_directory(package), *parts)
 
 
+class ClosedLoop:
+    """
+    Simulator and controller processes in lockstep, with a node of this process beside them.
+
+    A context manager: on entry the two processes start on their own ``ROS_DOMAIN_ID`` with
+    localhost-only discovery, and ``node`` (spun by ``spin_once``) can subscribe to whatever
+    it wants before :meth:`run` starts the simulator; on exit both processes get SIGINT and
+    their logs are kept in ``logs``.
+    """
+
+    def __init__(self, law: str, *, sim_params: Mapping[str, object] | None = None,
+                 controller_params: Mapping[str, object] | None = None,
+                 domain_id: int | None = None, log_dir: str | None = None,
+                 node_name: str = 'closed_loop_monitor'):
+        if domain_id is None:  # a domain of its own (ROS: 0..101 on Linux; 0 the default)
+            domain_id = 1 + os.getpid() % 100
+        self.domain_id = domain_id
+        self.log_dir = log_dir or tempfile.mkdtemp(prefix='tde_run_')
+        self._env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
+                         ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_LOG_DIR=self.log_dir,
+                         PYTHONUNBUFFERED='1')
+        # The simulator waits for our start call, so that this process sees state 0.
+        sim_overrides = {'mode': 'lockstep', 'autostart': False, **(sim_params or {})}
+        ctrl_overrides = {'law': law, **(controller_params or {})}
+        self._commands = {
+            'sim': _executable('puma_sim_bridge', 'sim') + _ros_args(
+                _share_file('puma_sim_bridge', 'config', 'simulator.yaml'), sim_overrides),
+            'controller': _executable('tde_fuzzy_controller', 'controller') + _ros_args(
+                _share_file('tde_fuzzy_controller', 'config', 'controller.yaml'),
+                ctrl_overrides),
+        }
+        self._node_name = node_name
+        self.logs: dict[str, str] = {}
+        self.started_wall = 0.0
+
+    def __enter__(self) -> 'ClosedLoop':
+        import rclpy
+        os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+        self._context = rclpy.Context()
+        rclpy.init(context=self._context, domain_id=self.domain_id)
+        self.node = rclpy.create_node(self._node_name, context=self._context)
+        self._executor = rclpy.executors.SingleThreadedExecutor(context=self._context)
+        self._executor.add_node(self.node)
+        self.started_wall = time.monotonic()
+        self._log_files = {name: open(os.path.join(self.log_dir, f'{name}.log'), 'w+')
+                           for name in self._commands}
+        self._procs = {name: subprocess.Popen(cmd, env=self._env, stdout=self._log_files[name],
+                                              stderr=subprocess.STDOUT)
+                       for name, cmd in self._commands.items()}
+        return self
+
+    def spin_once(self, timeout_sec: float = 0.1) -> None:
+        """Process at most one callback of ``node``."""
+        self._executor.spin_once(timeout_sec=timeout_sec)
+
+    def run(self, done: Callable[[], bool], ready: Callable[[], bool],
+            wall_timeout: float, what: str) -> None:
+        """
+        Start the simulator once ``ready()`` has held for 0.25 s, then spin until ``done()``.
+
+        The wait lets discovery finish both ways: ``ready`` sees our readers matched, the
+        settle time lets the remote writers match them too, so that nothing is missed.
+
+        Raises RuntimeError (with both processes' logs) if a process dies or ``done`` is not
+        reached within ``wall_timeout`` s of wall time.
+        """
+        from std_srvs.srv import Trigger
+        start = self.node.create_client(Trigger, '/puma_sim/start')
+        start_sent = False
+        ready_since = None
+        failure = None
+        while not done():
+            if not start_sent:
+                if ready() and start.service_is_ready():
+                    ready_since = ready_since or time.monotonic()
+                    if time.monotonic() - ready_since >= 0.25:
+                        start.call_async(Trigger.Request())
+                        start_sent = True
+                else:
+                    ready_since = None
+            self.spin_once(0.1)
+            dead = [n for n, p in self._procs.items() if p.poll() is not None]
+            if dead:
+                failure = f'{", ".join(dead)} exited early'
+                break
+            if time.monotonic() - self.started_wall > wall_timeout:
+                failure = f'{what} not reached in {wall_timeout} s'
+                break
+        if failure:
+            self.stop_processes()
+            raise RuntimeError(failure + ''.join(
+                f'\n--- {name} log ---\n{text[-4000:]}' for name, text in self.logs.items()))
+
+    def stop_processes(self) -> None:
+        """Send SIGINT to both processes, wait for them and keep their logs."""
+        if not self._procs:
+            return
+        for p in self._procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for p in self._procs.values():
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+        for name, f in self._log_files.items():
+            f.seek(0)
+            self.logs[name] = f.read()
+            f.close()
+        self._procs = {}
+
+    def __exit__(self, *exc) -> None:
+        import rclpy
+        self.stop_processes()
+        self._executor.shutdown()
+        self.node.destroy_node()
+        rclpy.shutdown(context=self._context)
+
+
 def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
                     sim_params: Mapping[str, object] | None = None,
                     controller_params: Mapping[str, object] | None = None,
@@ -106,27 +226,9 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
     RuntimeError (with both processes' logs) when a process dies or the run does not reach
     ``duration`` within ``wall_timeout`` s.
     """
-    import rclpy
     from rclpy.qos import DurabilityPolicy, QoSProfile
-    from std_srvs.srv import Trigger
     from tde_msgs.msg import ControllerState, GroundTruth
 
-    if domain_id is None:  # a domain of its own (ROS uses 0..101 on Linux; 0 is the default)
-        domain_id = 1 + os.getpid() % 100
-    log_dir = log_dir or tempfile.mkdtemp(prefix='tde_run_')
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
-               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_LOG_DIR=log_dir,
-               PYTHONUNBUFFERED='1')
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    # The simulator waits for our start call, so that this monitor sees state 0.
-    sim_overrides = {'mode': 'lockstep', 'autostart': False, **(sim_params or {})}
-    ctrl_overrides = {'law': law, **(controller_params or {})}
-    commands = {
-        'sim': _executable('puma_sim_bridge', 'sim') + _ros_args(
-            _share_file('puma_sim_bridge', 'config', 'simulator.yaml'), sim_overrides),
-        'controller': _executable('tde_fuzzy_controller', 'controller') + _ros_args(
-            _share_file('tde_fuzzy_controller', 'config', 'controller.yaml'), ctrl_overrides),
-    }
     n_max = int(duration * 500.0 * 1.1) + 1000
     n_joints = 3
     rows = {'t': np.zeros(n_max), 'qd': np.zeros((n_max, n_joints)),
@@ -158,60 +260,19 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
         ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         truth[ns] = (tuple(msg.position), msg.stability_measure)
 
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=domain_id)
-    node = rclpy.create_node('closed_loop_monitor', context=context)
-    qos = QoSProfile(depth=2000, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    subs = [node.create_subscription(ControllerState, '/tde_fuzzy_controller/state', on_state,
-                                     qos),
-            node.create_subscription(GroundTruth, '/puma_sim/ground_truth', on_truth, qos)]
-    start = node.create_client(Trigger, '/puma_sim/start')
-    executor = rclpy.executors.SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    started = time.monotonic()
-    logs = {name: open(os.path.join(log_dir, f'{name}.log'), 'w+') for name in commands}
-    procs = {name: subprocess.Popen(cmd, env=env, stdout=logs[name], stderr=subprocess.STDOUT)
-             for name, cmd in commands.items()}
-    failure = None
-    start_sent = False
-    try:
-        while True:
-            if not start_sent:
-                # Start once both nodes are up and this monitor is matched with them.
-                if all(s.get_publisher_count() > 0 for s in subs) and start.service_is_ready():
-                    start.call_async(Trigger.Request())
-                    start_sent = True
-            executor.spin_once(timeout_sec=0.1)
-            if count[0] and rows['t'][count[0] - 1] - rows['t'][0] >= duration - 1e-9:
-                break
-            dead = [n for n, p in procs.items() if p.poll() is not None]
-            if dead:
-                failure = f'{", ".join(dead)} exited early'
-                break
-            if time.monotonic() - started > wall_timeout:
-                failure = f'run did not reach {duration} s of sim time in {wall_timeout} s'
-                break
-    finally:
-        for p in procs.values():
-            if p.poll() is None:
-                p.send_signal(signal.SIGINT)
-        for p in procs.values():
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.shutdown(context=context)
-    texts = {}
-    for name, f in logs.items():
-        f.seek(0)
-        texts[name] = f.read()
-        f.close()
-    if failure:
-        raise RuntimeError(failure + ''.join(
-            f'\n--- {name} log ---\n{text[-4000:]}' for name, text in texts.items()))
+    def done() -> bool:
+        return bool(count[0]) and rows['t'][count[0] - 1] - rows['t'][0] >= duration - 1e-9
+
+    loop = ClosedLoop(law, sim_params=sim_params, controller_params=controller_params,
+                      domain_id=domain_id, log_dir=log_dir)
+    with loop:
+        qos = QoSProfile(depth=2000, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        subs = [loop.node.create_subscription(ControllerState, '/tde_fuzzy_controller/state',
+                                              on_state, qos),
+                loop.node.create_subscription(GroundTruth, '/puma_sim/ground_truth',
+                                              on_truth, qos)]
+        loop.run(done, lambda: all(s.get_publisher_count() > 0 for s in subs), wall_timeout,
+                 f'{duration} s of sim time')
     n = count[0]
     t = rows['t'][:n]
     true_err = np.full((n, n_joints), np.nan)
@@ -226,4 +287,4 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
                      effort=rows['tau'][:n], compute_time=rows['ct'][:n],
                      true_error=true_err, stability_measure=stab,
                      wall_time=last_wall[0] - first_wall[0],
-                     startup_time=first_wall[0] - started, logs=texts)
+                     startup_time=first_wall[0] - loop.started_wall, logs=loop.logs)

@@ -15,10 +15,13 @@ from typing import Sequence
 from .fis import FisConfig
 from .trajectory import ProfileConfig
 
-__all__ = ['LAWS', 'ControllerConfig']
+__all__ = ['BASELINES', 'LAWS', 'ControllerConfig']
 
 #: Control laws the core implements, by the name of the ``law`` parameter.
 LAWS = ('tdc', 'tde_ivf', 'tde_tsm', 'tde_fuzzy')
+
+#: Baselines the node can run instead (not model-free; see :mod:`.baselines`).
+BASELINES = ('pid', 'ctc')
 
 PAPER_M_BAR = (0.789, 0.713, 0.357)
 
@@ -45,7 +48,7 @@ class ControllerConfig:
     joints : tuple of str
         Joint names; the order of every per-joint array and of the published efforts.
     law : str
-        One of :data:`LAWS`.
+        One of :data:`LAWS`, or of :data:`BASELINES`.
     kp, kd : tuple of float
         Gains of the desired error dynamics e'' + KD e' + KP e = 0 (1/s^2, 1/s).
     m_bar : tuple of float
@@ -91,8 +94,9 @@ class ControllerConfig:
             raise ValueError('joints: needs at least one joint name')
         if len(set(self.joints)) != n or not all(self.joints):
             raise ValueError(f'joints: names must be non-empty and unique, got {self.joints}')
-        if self.law not in LAWS:
-            raise ValueError(f'law: unknown law {self.law!r}; choose one of {", ".join(LAWS)}')
+        if self.law not in LAWS + BASELINES:
+            raise ValueError(f'law: unknown law {self.law!r}; choose one of '
+                             f'{", ".join(LAWS + BASELINES)}')
         _check_vector('kp', self.kp, n, positive=True)
         _check_vector('kd', self.kd, n, positive=True)
         _check_vector('m_bar', self.m_bar, n, positive=True, allow_zero=False)

@@ -22,7 +22,7 @@ from typing import Sequence
 import numpy as np
 
 from .compensators import Compensator, make_compensator
-from .config import ControllerConfig
+from .config import BASELINES, ControllerConfig
 from .fis import MamdaniFis
 
 __all__ = ['LawSetup', 'TdeController']
@@ -53,7 +53,10 @@ class LawSetup:
         except ValueError as err:
             text = str(err)
             raise ValueError(text if text.startswith('fis') else f'fis: {text}') from None
-        self.compensator: Compensator = make_compensator(config.law, config.gamma, self.fis)
+        # A baseline runs instead of the TDE controller; the TDE setup then carries no
+        # compensator (the node keeps it ready for a switch back).
+        law = 'tdc' if config.law in BASELINES else config.law
+        self.compensator: Compensator = make_compensator(law, config.gamma, self.fis)
         self.switch_time = float(config.law_switch_time)
 
 

@@ -58,7 +58,9 @@ class TdeFuzzyControllerNode(Node):
         self._declare_fis_parameters()
         self._settings: Settings = build_settings(self._values())  # raises on a bad YAML
         config = self._settings.config
-        self._core = TdeController(self._settings.setup)
+        self._tde = TdeController(self._settings.setup)
+        # The controller that runs: the TDE controller, or a baseline (law pid or ctc).
+        self._core = self._settings.baseline or self._tde
         self._profile: QuinticProfile | None = None
         n = config.n
         self._q = np.zeros(n)
@@ -70,6 +72,7 @@ class TdeFuzzyControllerNode(Node):
         self._t0 = 0.0
         self._t_last: float | None = None
         self._active = False
+        self._switched = False
         self.steps = 0
         self.rejected = 0
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -112,6 +115,9 @@ class TdeFuzzyControllerNode(Node):
         self._executor.shutdown()
         self._thread.join(timeout=2.0)
         self._control.destroy_node()
+        close = getattr(self._settings.baseline, 'close', None)
+        if close is not None:
+            close()
         return super().destroy_node()
 
     # -- parameters -------------------------------------------------------------------------
@@ -160,7 +166,7 @@ class TdeFuzzyControllerNode(Node):
         try:
             if any(p.name == FIS_FILE for p in params) and values[FIS_FILE]:
                 values.update(self._file_values(values[FIS_FILE], values))
-            settings = build_settings(values)
+            settings = build_settings(values, self._settings)
         except (ValueError, TypeError, OSError) as err:
             return SetParametersResult(successful=False, reason=str(err))
         self._settings = settings  # one assignment; the control thread picks it up
@@ -221,8 +227,14 @@ class TdeFuzzyControllerNode(Node):
 
     def _on_joint_state(self, msg: JointState) -> None:
         settings = self._settings  # read once: one step, one consistent set of parameters
-        if settings.setup is not self._core.setup:
-            self._core.setup = settings.setup
+        if settings.setup is not self._tde.setup:
+            self._tde.setup = settings.setup
+        core = settings.baseline or self._tde
+        if core is not self._core:
+            # Another controller family: it starts from the current state and the last
+            # torque; the reference goes on.
+            self._core = core
+            self._switched = True
         t = _stamp_seconds(msg.header.stamp)
         if self._t_last is not None:
             if t == self._t_last:
@@ -243,6 +255,10 @@ class TdeFuzzyControllerNode(Node):
             dt = settings.period
         else:
             dt = t - self._t_last
+            if self._switched:
+                self._core.reset(self._q, np.array(self._cmd.data))
+                self.get_logger().info(f'now running {settings.config.law}')
+        self._switched = False
         self._profile.sample(t - self._t0, self._q_d, self._dq_d, self._ddq_d)
         effort = self._core.step(self._q, dt, self._q_d, self._dq_d, self._ddq_d)
         status = ControllerState.STATUS_RUNNING

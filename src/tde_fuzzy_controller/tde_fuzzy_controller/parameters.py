@@ -12,7 +12,8 @@ from dataclasses import dataclass
 import math
 from typing import Any, Mapping
 
-from .config import ControllerConfig, LAWS
+from .baselines import ComputedTorqueConfig, PidConfig
+from .config import BASELINES, ControllerConfig, LAWS
 from .fis import DEFUZZIFIERS, FisConfig
 from .fis_io import from_parameters, to_parameters
 from .laws import LawSetup
@@ -22,6 +23,8 @@ __all__ = ['INITIAL_EFFORT', 'PARAMETERS', 'FIS_FILE', 'Settings', 'build_settin
            'fis_parameters']
 
 _DEFAULTS = ControllerConfig()
+_PID = PidConfig()
+_CTC = ComputedTorqueConfig()
 INITIAL_EFFORT = ('joint_state', 'zero')
 FIS_FILE = 'fis.file'
 
@@ -39,7 +42,8 @@ class Spec:
 PARAMETERS: dict[str, Spec] = {
     'joints': Spec(list(_DEFAULTS.joints), 'Joint names: the order of every per-joint '
                    'parameter and of the published efforts.', 'unique names', True),
-    'law': Spec(_DEFAULTS.law, 'Control law.', f'one of {", ".join(LAWS)}'),
+    'law': Spec(_DEFAULTS.law, 'Control law (pid and ctc are baselines, not model-free).',
+                f'one of {", ".join(LAWS + BASELINES)}'),
     'kp': Spec(list(_DEFAULTS.kp), 'KP of the desired error dynamics, 1/s^2, per joint.',
                'one value >= 0 per joint'),
     'kd': Spec(list(_DEFAULTS.kd), 'KD of the desired error dynamics, 1/s, per joint.',
@@ -61,6 +65,18 @@ PARAMETERS: dict[str, Spec] = {
     'initial_effort': Spec('joint_state', 'Seed of tau(t-L) at activation: joint_state (the '
                            'effort the robot reports, so the arm does not sag) or zero.',
                            ' or '.join(INITIAL_EFFORT)),
+    'pid.p': Spec(list(_PID.p), 'BASELINE pid: proportional gain, N m/rad, per joint '
+                  '(tuned on the simulated AT2).', '>= 0'),
+    'pid.i': Spec(list(_PID.i), 'BASELINE pid: integral gain, N m/(rad s).', '>= 0'),
+    'pid.d': Spec(list(_PID.d), 'BASELINE pid: derivative gain, N m s/rad.', '>= 0'),
+    'pid.i_clamp': Spec(list(_PID.i_clamp), 'BASELINE pid: bound of the integral term, N m.',
+                        '>= 0'),
+    'pid.ff_velocity_scale': Spec(list(_PID.ff_velocity_scale), 'BASELINE pid: velocity '
+                                  'feed-forward, N m s/rad.', '>= 0'),
+    'ctc.payload_mass': Spec(_CTC.payload_mass, 'BASELINE ctc: payload the model assumes, '
+                             'kg.', '>= 0'),
+    'ctc.armature': Spec(list(_CTC.armature), 'BASELINE ctc: rotor inertia the model assumes, '
+                         'kg m^2 (datasheet).', '>= 0'),
     'trajectory.targets_deg': Spec(list(_DEFAULTS.trajectory.targets_deg),
                                    'Built-in reference: displacements, deg, each visited out '
                                    'and back from the activation position.', 'finite'),
@@ -100,11 +116,18 @@ def fis_parameters(config: FisConfig) -> dict[str, tuple[Any, str, bool]]:
 
 @dataclass(frozen=True)
 class Settings:
-    """Everything the node's control path reads, swapped in as one object."""
+    """
+    Everything the node's control path reads, swapped in as one object.
+
+    ``baseline`` is the baseline controller to run instead of the TDE controller (``law``
+    ``pid`` or ``ctc``), built here, off the control path; None for the TDE laws.
+    """
 
     setup: LawSetup
     period: float
     initial_effort: str
+    baseline: Any = None
+    baseline_config: Any = None
 
     @property
     def config(self) -> ControllerConfig:
@@ -119,12 +142,39 @@ def _floats(values: Mapping[str, Any], name: str) -> tuple[float, ...]:
         raise ValueError(f'{name}: expected a list of numbers, got {values[name]!r}') from None
 
 
-def build_settings(values: Mapping[str, Any]) -> Settings:
+def _baseline(config: ControllerConfig, values: Mapping[str, Any], previous):
+    """Return (controller, its config) of a baseline law, reusing ``previous`` if unchanged."""
+    from .baselines import ComputedTorqueController, PidEffortController
+    if config.law == 'pid':
+        cfg = PidConfig(joints=config.joints, p=_floats(values, 'pid.p'),
+                        i=_floats(values, 'pid.i'), d=_floats(values, 'pid.d'),
+                        i_clamp=_floats(values, 'pid.i_clamp'),
+                        ff_velocity_scale=_floats(values, 'pid.ff_velocity_scale'),
+                        effort_limits=config.effort_limits, sliding_kp=config.kp,
+                        sliding_kd=config.kd)
+        make = PidEffortController
+    else:
+        cfg = ComputedTorqueConfig(joints=config.joints, kp=config.kp, kd=config.kd,
+                                   payload_mass=float(values['ctc.payload_mass']),
+                                   armature=_floats(values, 'ctc.armature'),
+                                   effort_limits=config.effort_limits)
+        make = ComputedTorqueController
+    try:
+        cfg.validate()
+    except ValueError as err:
+        raise ValueError(f'{config.law}.{err}') from None
+    if previous is not None and previous.baseline_config == cfg:
+        return previous.baseline, cfg
+    return make(cfg), cfg
+
+
+def build_settings(values: Mapping[str, Any], previous: Settings | None = None) -> Settings:
     """
     Return validated settings from parameter values (the FIS tables are built here).
 
     ``values`` maps every name of :data:`PARAMETERS` and the ``fis.*`` names to their
-    values. Raises ValueError naming the parameter that is wrong.
+    values. A baseline controller of ``previous`` is reused when its configuration did not
+    change. Raises ValueError naming the parameter that is wrong.
     """
     fis_values = {k: v for k, v in values.items() if k.startswith('fis.') and k != FIS_FILE}
     config = ControllerConfig(
@@ -141,5 +191,8 @@ def build_settings(values: Mapping[str, Any]) -> Settings:
     if values['initial_effort'] not in INITIAL_EFFORT:
         raise ValueError(f'initial_effort = {values["initial_effort"]!r}: choose one of '
                          f'{", ".join(INITIAL_EFFORT)}')
+    baseline, baseline_config = (_baseline(config, values, previous)
+                                 if config.law in BASELINES else (None, None))
     return Settings(setup=LawSetup(config), period=1.0 / rate,
-                    initial_effort=values['initial_effort'])
+                    initial_effort=values['initial_effort'], baseline=baseline,
+                    baseline_config=baseline_config)

@@ -130,7 +130,7 @@ def test_tdc_with_unseeded_tde_sags_then_recovers():
     ({'m_bar': (0.7, 0.0, 0.3)}, r'm_bar\[1\] = 0.0: must be > 0'),
     ({'m_bar': (0.7, float('nan'), 0.3)}, 'finite'),
     ({'effort_limits': (1.0, 1.0, -1.0)}, 'effort_limits'),
-    ({'law': 'pid'}, 'unknown law'),
+    ({'law': 'lqr'}, 'unknown law'),
     ({'joints': ('a', 'a', 'b')}, 'unique'),
 ], ids=['kp-length', 'kd-negative', 'mbar-zero', 'mbar-nan', 'limit-negative', 'law',
         'joints'])

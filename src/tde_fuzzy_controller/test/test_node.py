@@ -125,7 +125,7 @@ def test_faster_stream_is_decimated(harness):
 @pytest.mark.parametrize('param, match', [
     (Parameter('kp', value=[1.0, 2.0]), 'kp: expected 3'),
     (Parameter('m_bar', value=[0.7, -1.0, 0.3]), r'm_bar\[1\]'),
-    (Parameter('law', value='pid'), 'unknown law'),
+    (Parameter('law', value='lqr'), 'unknown law'),
     (Parameter('effort_limits', value=[1.0, float('nan'), 1.0]), 'finite'),
     (Parameter('control_rate', value=0.0), 'control_rate'),
     (Parameter('initial_effort', value='gravity'), 'initial_effort'),
@@ -249,3 +249,28 @@ def test_parameter_changes_over_the_parameter_services(harness):
     values = future.result().values
     assert list(values[0].double_array_value) == [25.0, 25.0, 25.0]
     assert values[1].string_value == 'tdc'
+
+
+@pytest.mark.parametrize('law', ['pid', 'ctc'])
+def test_baselines_run_through_the_same_node(harness, law):
+    from tde_fuzzy_controller.baselines import ComputedTorqueController, PidEffortController
+    node, send, commands, states = harness[:4]
+    assert send(0.0, [0.0, 0.0, 0.0], effort=[0.0, 20.0, 5.0])
+    assert node.set_parameters([Parameter('law', value=law)])[0].successful
+    assert send(0.002, [0.0, 0.0, 0.0], effort=commands[-1])
+    expected = PidEffortController if law == 'pid' else ComputedTorqueController
+    assert isinstance(node._core, expected)
+    assert states[-1].law == law
+    assert np.isfinite(commands[-1]).all()
+    # And back to the model-free controller.
+    assert node.set_parameters([Parameter('law', value='tdc')])[0].successful
+    assert send(0.004, [0.0, 0.0, 0.0], effort=commands[-1])
+    assert node._core is node._tde
+
+
+def test_invalid_baseline_gain_is_rejected(harness):
+    node = harness.node
+    result = node.set_parameters_atomically([Parameter('law', value='pid'),
+                                             Parameter('pid.p', value=[1.0, -1.0, 1.0])])
+    assert not result.successful
+    assert 'pid.p[1]' in result.reason, result.reason
