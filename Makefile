@@ -24,8 +24,9 @@ $(STAMP): requirements.txt tools/fix_wheel_cmake.py
 build: setup
 	$(RUN) colcon build --event-handlers console_cohesion- summary+
 
+# The main job: the paper's comparison, every run recorded (results/<date-time>/).
 demo: build
-	$(RUN) install/tde_fuzzy_controller/lib/tde_fuzzy_controller/demo
+	$(RUN) install/tde_fuzzy_controller/lib/tde_fuzzy_controller/experiment
 
 # Package tests through colcon (unit, node and linter tests), then the system tests that
 # run the nodes as separate processes over DDS.

@@ -92,8 +92,10 @@ def node_callback_us(law, n=20000):
     from rclpy.parameter import Parameter
     from sensor_msgs.msg import JointState
     from tde_fuzzy_controller.node import TdeFuzzyControllerNode
+    import domain_coordinator
     context = rclpy.Context()
-    rclpy.init(context=context, domain_id=99)
+    reservation = domain_coordinator.domain_id()
+    rclpy.init(context=context, domain_id=reservation.__enter__())
     node = TdeFuzzyControllerNode(context=context,
                                   parameter_overrides=[Parameter('law', value=law)])
     node._cmd_pub.publish = lambda msg: None
@@ -113,6 +115,7 @@ def node_callback_us(law, n=20000):
         compute[k] = node._state.compute_time * 1e6
     node.destroy_node()
     rclpy.shutdown(context=context)
+    reservation.__exit__(None, None, None)
     return _percentiles(samples), _percentiles(compute)
 
 

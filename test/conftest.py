@@ -6,16 +6,6 @@ import pytest
 import yaml
 
 
-def unique_domain_id(offset: int) -> int:
-    """
-    Return the ROS_DOMAIN_ID of one closed-loop run of the system tests.
-
-    The package suites use 41 and 42 (they may run in parallel under colcon test); each run of
-    the system tests gets its own domain from 50 up, so no two runs ever share one.
-    """
-    return 50 + offset
-
-
 def _installed_parameters(package: str, file: str, node: str) -> dict:
     """Return the ros__parameters of ``node`` in the installed ``package`` config ``file``."""
     from ament_index_python.packages import get_package_share_directory
@@ -37,7 +27,7 @@ def controller_params():
                                  'tde_fuzzy_controller')
 
 
-_LAWS = ('tdc', 'tde_ivf', 'tde_tsm', 'tde_fuzzy')
+_LAWS = ('tdc', 'tde_ivf', 'tde_tsm', 'tde_fuzzy', 'pid', 'ctc')
 
 
 @pytest.fixture(scope='session')
@@ -45,15 +35,15 @@ def protocol_run():
     """
     Return a function law -> the 20 s protocol run in lockstep (cached for the session).
 
-    Each law runs once, as separate simulator and controller processes on a domain of its
-    own; every system test that needs that run shares it.
+    Each law runs once, as separate simulator and controller processes on a ROS_DOMAIN_ID
+    of its own; every system test that needs that run shares it.
     """
     from tde_fuzzy_controller.closed_loop import run_closed_loop
     cache = {}
 
     def run(law: str):
         if law not in cache:
-            cache[law] = run_closed_loop(law, 20.0, domain_id=unique_domain_id(
-                10 + _LAWS.index(law)), wall_timeout=400.0)
+            # domain_id None: ClosedLoop reserves a free ROS_DOMAIN_ID machine-wide.
+            cache[law] = run_closed_loop(law, 20.0, wall_timeout=400.0)
         return cache[law]
     return run

@@ -38,3 +38,33 @@ def test_law_tracks_better_than_tdc(protocol_run, law):
     rms_s = np.sqrt(np.mean(run.sliding_variable ** 2, axis=0))
     rms_s_tdc = np.sqrt(np.mean(tdc.sliding_variable ** 2, axis=0))
     assert (rms_s < rms_s_tdc).all()
+
+
+def _tv(run):
+    """Return the total variation of the commanded torque per joint, N m."""
+    return np.abs(np.diff(run.effort, axis=0)).sum(axis=0)
+
+
+def test_default_scenario_ranking_regression(protocol_run):
+    """
+    The ranking this simulator gives in the default scenario (3 kg, friction on).
+
+    The paper's chattering finding holds: TDE-TSM's torque varies more than TDE-Fuzzy's on
+    every joint. Its accuracy finding does not, with the same K for both: TDE-TSM's max
+    error is smaller than TDE-Fuzzy's (README, "What the simulation reproduces"). Below
+    them the tuned PID baseline and TDE-IVF (the PID better on waist and shoulder, TDE-IVF
+    on the elbow), then TDC, and the computed-torque baseline, whose model has no friction,
+    last by far. A change of the physics or of a law that reorders these must be looked at,
+    not re-baselined.
+    """
+    laws = ['tde_tsm', 'tde_fuzzy', 'pid', 'tde_ivf', 'tdc', 'ctc']
+    peak = {law: protocol_run(law).max_error_deg() for law in laws}
+    for better, worse in [('tde_tsm', 'tde_fuzzy'), ('tde_fuzzy', 'pid'),
+                          ('tde_fuzzy', 'tde_ivf'), ('pid', 'tdc'), ('tde_ivf', 'tdc'),
+                          ('tdc', 'ctc')]:
+        assert (peak[better] < peak[worse]).all(), (better, peak[better], worse, peak[worse])
+    assert (peak['pid'][:2] < peak['tde_ivf'][:2]).all()
+    assert peak['tde_ivf'][2] < peak['pid'][2]
+    # measured: 1.45 / 1.98 / 2.24 times (waist / shoulder / elbow)
+    assert (_tv(protocol_run('tde_tsm')) > 1.25 * _tv(protocol_run('tde_fuzzy'))).all()
+    assert (_tv(protocol_run('tde_fuzzy')) > _tv(protocol_run('tdc'))).all()

@@ -11,7 +11,6 @@ import math
 import numpy as np
 import pytest
 
-from conftest import unique_domain_id
 from tde_fuzzy_controller.closed_loop import run_closed_loop
 from tde_fuzzy_controller.trajectory import quintic
 
@@ -94,8 +93,7 @@ def test_seeded_tde_keeps_the_arm_from_sagging_at_activation(tdc_run, simulator_
 
 
 def test_unseeded_tde_sags_at_activation():
-    run = run_closed_loop('tdc', 0.5, domain_id=unique_domain_id(2),
-                          controller_params={'initial_effort': 'zero'})
+    run = run_closed_loop('tdc', 0.5, controller_params={'initial_effort': 'zero'})
     drop = np.degrees(_early_drop(run))
     assert drop[1] > 0.02, drop   # shoulder: holds ~27 N m of gravity at q = 0
 

@@ -29,6 +29,9 @@ setup(
             'controller = tde_fuzzy_controller.node:main',
             'demo = tde_fuzzy_controller.demo:main',
             'fis_surface = tde_fuzzy_controller.fis_surface:main',
+            'record = tde_fuzzy_controller.record:main',
+            'report = tde_fuzzy_controller.report:main',
+            'experiment = tde_fuzzy_controller.experiment:main',
         ],
     },
 )

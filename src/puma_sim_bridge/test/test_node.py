@@ -3,6 +3,7 @@
 import os
 import time
 
+import domain_coordinator
 import numpy as np
 import pytest
 import rclpy
@@ -22,7 +23,8 @@ def harness(request):
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     overrides = getattr(request, 'param', {})
     context = rclpy.Context()
-    rclpy.init(context=context, domain_id=42)  # this suite's own domain
+    domain = domain_coordinator.domain_id()  # a free ROS_DOMAIN_ID, reserved
+    rclpy.init(context=context, domain_id=domain.__enter__())
     node = PumaSimNode(context=context, parameter_overrides=[
         Parameter(k, value=v) for k, v in overrides.items()])
     peer = rclpy.create_node('peer', context=context)
@@ -59,6 +61,7 @@ def harness(request):
     node.destroy_node()
     peer.destroy_node()
     rclpy.shutdown(context=context)
+    domain.__exit__(None, None, None)
 
 
 def _stamp(msg):

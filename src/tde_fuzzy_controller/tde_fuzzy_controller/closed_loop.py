@@ -108,8 +108,13 @@ class ClosedLoop:
                  controller_params: Mapping[str, object] | None = None,
                  domain_id: int | None = None, log_dir: str | None = None,
                  node_name: str = 'closed_loop_monitor'):
-        if domain_id is None:  # a domain of its own (ROS: 0..101 on Linux; 0 the default)
-            domain_id = 1 + os.getpid() % 100
+        self._domain = None
+        if domain_id is None:
+            # A domain of its own, reserved machine-wide the way ROS's launch_testing does
+            # (domain_coordinator), so that concurrent runs and tests never cross-talk.
+            import domain_coordinator
+            self._domain = domain_coordinator.domain_id()
+            domain_id = self._domain.__enter__()
         self.domain_id = domain_id
         self.log_dir = log_dir or tempfile.mkdtemp(prefix='tde_run_')
         self._env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
@@ -212,6 +217,13 @@ class ClosedLoop:
         self._executor.shutdown()
         self.node.destroy_node()
         rclpy.shutdown(context=self._context)
+        self.release()
+
+    def release(self) -> None:
+        """Give the reserved ROS_DOMAIN_ID back (also done on exit)."""
+        if self._domain is not None:
+            self._domain.__exit__(None, None, None)
+            self._domain = None
 
 
 def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 
 import numpy as np
@@ -40,16 +39,16 @@ def main(argv: list[str] | None = None) -> int:
                         help='simulator parameter override, repeatable')
     parser.add_argument('--ctrl', action='append', default=[], metavar='NAME:=VALUE',
                         help='controller parameter override, repeatable')
-    parser.add_argument('--domain-id', type=int, default=None, help='ROS_DOMAIN_ID to use')
+    parser.add_argument('--domain-id', type=int, default=None,
+                        help='ROS_DOMAIN_ID to use (default: a free one, reserved)')
     parser.add_argument('--json', metavar='FILE', help='also write the summary as JSON')
     args = parser.parse_args(argv)
 
-    domain = args.domain_id if args.domain_id is not None else 1 + os.getpid() % 100
-    print(f'demo: {args.law} on the simulated AT2, {args.duration:g} s in lockstep on '
-          f'ROS_DOMAIN_ID={domain} ...', flush=True)
+    print(f'demo: {args.law} on the simulated AT2, {args.duration:g} s in lockstep ...',
+          flush=True)
     result = run_closed_loop(args.law, args.duration, sim_params=_parse_overrides(args.sim),
                              controller_params=_parse_overrides(args.ctrl),
-                             domain_id=domain)
+                             domain_id=args.domain_id)
     rms, peak = result.rms_error_deg(), result.max_error_deg()
     true_peak = np.degrees(np.nanmax(np.abs(result.true_error), axis=0))
     ct = result.compute_time * 1e6

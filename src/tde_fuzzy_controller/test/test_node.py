@@ -3,6 +3,7 @@
 import os
 from typing import Callable, NamedTuple
 
+import domain_coordinator
 import numpy as np
 import pytest
 import rclpy
@@ -33,7 +34,8 @@ def harness():
     """Start the controller node and a peer that feeds it states and records its output."""
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     context = rclpy.Context()
-    rclpy.init(context=context, domain_id=41)  # this suite's own domain
+    domain = domain_coordinator.domain_id()  # a free ROS_DOMAIN_ID, reserved
+    rclpy.init(context=context, domain_id=domain.__enter__())
     node = TdeFuzzyControllerNode(context=context)
     peer = rclpy.create_node('peer', context=context)
     commands, states = [], []
@@ -76,6 +78,7 @@ def harness():
     node.destroy_node()
     peer.destroy_node()
     rclpy.shutdown(context=context)
+    domain.__exit__(None, None, None)
 
 
 def test_first_state_is_answered_with_the_seeded_holding_torque(harness):

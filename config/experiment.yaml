@@ -1,0 +1,1 @@
+../src/tde_fuzzy_controller/config/experiment.yaml
