@@ -20,7 +20,19 @@ from typing import Callable, Mapping
 
 import numpy as np
 
-__all__ = ['ClosedLoop', 'RunResult', 'run_closed_loop', 'format_value']
+__all__ = ['ClosedLoop', 'RunResult', 'format_value', 'parse_assignments', 'run_closed_loop']
+
+
+def parse_assignments(items: list[str]) -> dict:
+    """Return ``{NAME: value}`` of command-line ``NAME:=VALUE`` items (values as YAML)."""
+    import yaml
+    out = {}
+    for item in items:
+        name, sep, value = item.partition(':=')
+        if not sep:
+            raise SystemExit(f'expected NAME:=VALUE, got {item!r}')
+        out[name] = yaml.safe_load(value)
+    return out
 
 
 def format_value(value) -> str:

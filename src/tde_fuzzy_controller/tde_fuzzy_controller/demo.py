@@ -13,21 +13,10 @@ import json
 import sys
 
 import numpy as np
-import yaml
 
-from .closed_loop import run_closed_loop
+from .closed_loop import parse_assignments, run_closed_loop
 
 __all__ = ['main']
-
-
-def _parse_overrides(items: list[str]) -> dict:
-    out = {}
-    for item in items:
-        name, sep, value = item.partition(':=')
-        if not sep:
-            raise SystemExit(f'expected NAME:=VALUE, got {item!r}')
-        out[name] = yaml.safe_load(value)
-    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -46,8 +35,8 @@ def main(argv: list[str] | None = None) -> int:
 
     print(f'demo: {args.law} on the simulated AT2, {args.duration:g} s in lockstep ...',
           flush=True)
-    result = run_closed_loop(args.law, args.duration, sim_params=_parse_overrides(args.sim),
-                             controller_params=_parse_overrides(args.ctrl),
+    result = run_closed_loop(args.law, args.duration, sim_params=parse_assignments(args.sim),
+                             controller_params=parse_assignments(args.ctrl),
                              domain_id=args.domain_id)
     rms, peak = result.rms_error_deg(), result.max_error_deg()
     true_peak = np.degrees(np.nanmax(np.abs(result.true_error), axis=0))

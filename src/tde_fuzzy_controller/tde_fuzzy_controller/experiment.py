@@ -27,7 +27,7 @@ from typing import Mapping
 
 import yaml
 
-from .closed_loop import ClosedLoop
+from .closed_loop import ClosedLoop, parse_assignments
 
 __all__ = ['load_config', 'main', 'record_run', 'report_experiment']
 
@@ -158,16 +158,6 @@ def report_experiment(out: str, scenarios, laws, duration: float) -> dict:
     return overall
 
 
-def _parse_set(items) -> dict:
-    out = {}
-    for item in items:
-        name, sep, value = item.partition(':=')
-        if not sep:
-            raise SystemExit(f'--set expects NAME:=VALUE, got {item!r}')
-        out[name] = yaml.safe_load(value)
-    return out
-
-
 def main(argv: list[str] | None = None) -> int:
     """Run the experiment; return the exit code."""
     parser = argparse.ArgumentParser(prog='experiment', description=__doc__.splitlines()[1])
@@ -188,7 +178,7 @@ def main(argv: list[str] | None = None) -> int:
     if unknown:
         parser.error(f'unknown scenario(s) {unknown}; have {list(config["scenarios"])}')
     duration = float(args.duration or config['duration'])
-    controller = {**config['controller'], **_parse_set(args.set)}
+    controller = {**config['controller'], **parse_assignments(args.set)}
     stamp = datetime.datetime.now().strftime('%Y%m%d-%H%M%S')
     out = os.path.join(args.out, stamp)
     os.makedirs(out)
