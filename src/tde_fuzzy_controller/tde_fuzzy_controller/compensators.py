@@ -19,6 +19,8 @@ evaluated into caller-owned arrays, without allocation.
 
 from __future__ import annotations
 
+import abc
+
 import numpy as np
 
 from .fis import MamdaniFis
@@ -27,14 +29,14 @@ __all__ = ['Compensator', 'NoCompensator', 'LinearCompensator', 'PowerCompensato
            'FuzzyCompensator', 'make_compensator']
 
 
-class Compensator:
+class Compensator(abc.ABC):
     """Interface: ``evaluate(s, out)`` writes c(s) into ``out`` and returns it."""
 
     law = ''
 
+    @abc.abstractmethod
     def evaluate(self, s: np.ndarray, out: np.ndarray) -> np.ndarray:
         """Write c(s) into ``out``; return ``out``."""
-        raise NotImplementedError
 
 
 class NoCompensator(Compensator):

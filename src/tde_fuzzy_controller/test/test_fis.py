@@ -459,7 +459,7 @@ def test_build_reports_its_table(paper):
 # here; the output universe misses only the points where one term's clip level meets
 # another term's edge.
 
-skfuzzy = pytest.importorskip('skfuzzy')
+import skfuzzy  # noqa: E402 (the reference implementation, installed by requirements.txt)
 from skfuzzy import control as skctrl  # noqa: E402
 
 # skfuzzy 0.5.0 calls np.maximum with a positional out argument; not ours to fix.
