@@ -24,6 +24,7 @@ import numpy as np
 from .compensators import Compensator, make_compensator
 from .config import BASELINES, ControllerConfig
 from .fis import MamdaniFis
+from .signals import MeasuredSignals
 
 __all__ = ['LawSetup', 'TdeController']
 
@@ -83,27 +84,21 @@ class TdeController:
         self._active = setup         # the setup the last step used
         self._fade_from: LawSetup | None = None
         self._fade_elapsed = 0.0
-        self._q1 = np.zeros(n)       # q at t - L
-        self._q2 = np.zeros(n)       # q at t - 2L
-        self._dt1 = 0.0              # interval between t - 2L and t - L, s
         self._tau1 = np.zeros(n)     # torque commanded at t - L
-        self._e0 = np.zeros(n)       # e and de at activation: s(0) = 0
-        self._de0 = np.zeros(n)
-        self._e_int = np.zeros(n)    # integral of e, rad s
-        self._e1 = np.zeros(n)       # e at t - L, for the trapezoidal integral
-        self._fresh = True
-        self.e = np.zeros(n)
-        self.de = np.zeros(n)
-        self.dq = np.zeros(n)
-        self.ddq_prev = np.zeros(n)
-        self.s = np.zeros(n)
+        # dq, ddq(t-L) (eq. 18), e, de and s from the position samples; the attributes are
+        # the signal arrays themselves.
+        self._signals = MeasuredSignals(n)
+        self.e = self._signals.e
+        self.de = self._signals.de
+        self.dq = self._signals.dq
+        self.ddq_prev = self._signals.ddq_prev
+        self.s = self._signals.s
         self.tde = np.zeros(n)
         self.injection = np.zeros(n)
         self.compensator = np.zeros(n)
         self.effort_unsaturated = np.zeros(n)
         self.effort = np.zeros(n)
         self.saturated = np.zeros(n, dtype=bool)
-        self._tmp = np.zeros(n)
         self._c = np.zeros(n)
         self._c_old = np.zeros(n)
 
@@ -121,12 +116,8 @@ class TdeController:
         holds the arm there (for example the effort the robot reports) makes the first TDE
         estimate exact; zero makes the arm sag under gravity until the TDE catches up.
         """
-        self._q1[:] = q0
-        self._q2[:] = q0
-        self._dt1 = 0.0
+        self._signals.reset(q0)
         self._tau1[:] = 0.0 if tau0 is None else tau0
-        self._e_int[:] = 0.0
-        self._fresh = True
         self._active = self.setup
         self._fade_from = None
 
@@ -146,26 +137,7 @@ class TdeController:
         kp = setup.kp
         kd = setup.kd
         m_bar = setup.m_bar
-        dt1 = self._dt1 if self._dt1 > 0.0 else dt
-        # Backward-difference velocity and eq. (18) at t - L on unequal intervals.
-        np.subtract(q, self._q1, out=self.dq)
-        self.dq /= dt
-        np.subtract(self._q1, self._q2, out=self._tmp)
-        self._tmp /= dt1
-        np.subtract(self.dq, self._tmp, out=self.ddq_prev)
-        self.ddq_prev *= 2.0 / (dt + dt1)
-
-        np.subtract(q_d, q, out=self.e)
-        np.subtract(dq_d, self.dq, out=self.de)
-        if self._fresh:
-            self._e0[:] = self.e
-            self._de0[:] = self.de
-            self._fresh = False
-        else:  # the integral starts at the activation sample
-            self._e_int += 0.5 * dt * (self.e + self._e1)
-        # s of eq. (14) integrated in closed form, without differentiating de again:
-        # s = de - de(0) + KD (e - e(0)) + KP * integral(e).
-        self.s[:] = self.de - self._de0 + kd * (self.e - self._e0) + kp * self._e_int
+        self._signals.update(q, dt, q_d, dq_d, kp, kd)
 
         np.multiply(m_bar, self.ddq_prev, out=self.tde)
         np.subtract(self._tau1, self.tde, out=self.tde)
@@ -177,10 +149,6 @@ class TdeController:
         np.clip(self.effort_unsaturated, setup.neg_limits, setup.limits, out=self.effort)
         np.not_equal(self.effort, self.effort_unsaturated, out=self.saturated)
 
-        self._q2[:] = self._q1
-        self._q1[:] = q
-        self._dt1 = dt
-        self._e1[:] = self.e
         # The TDE needs the torque that really acted, so it remembers the clipped one.
         self._tau1[:] = self.effort
         return self.effort

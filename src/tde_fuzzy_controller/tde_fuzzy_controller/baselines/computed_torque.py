@@ -25,7 +25,8 @@ from typing import Sequence
 
 import numpy as np
 
-from .pid import check_joints, check_vector, MeasuredSignals
+from .pid import check_joints, check_vector
+from ..signals import MeasuredSignals
 
 __all__ = ['ComputedTorqueConfig', 'ComputedTorqueController']
 
