@@ -24,7 +24,7 @@ import numpy as np
 from .compensators import Compensator, make_compensator
 from .config import BASELINES, ControllerConfig
 from .fis import MamdaniFis
-from .signals import MeasuredSignals
+from .signals import ControllerOutputs
 
 __all__ = ['LawSetup', 'TdeController']
 
@@ -61,7 +61,7 @@ class LawSetup:
         self.switch_time = float(config.law_switch_time)
 
 
-class TdeController:
+class TdeController(ControllerOutputs):
     """
     Stateful TDE controller: build once, ``reset`` at activation, then ``step``.
 
@@ -85,20 +85,8 @@ class TdeController:
         self._fade_from: LawSetup | None = None
         self._fade_elapsed = 0.0
         self._tau1 = np.zeros(n)     # torque commanded at t - L
-        # dq, ddq(t-L) (eq. 18), e, de and s from the position samples; the attributes are
-        # the signal arrays themselves.
-        self._signals = MeasuredSignals(n)
-        self.e = self._signals.e
-        self.de = self._signals.de
-        self.dq = self._signals.dq
-        self.ddq_prev = self._signals.ddq_prev
-        self.s = self._signals.s
-        self.tde = np.zeros(n)
-        self.injection = np.zeros(n)
-        self.compensator = np.zeros(n)
-        self.effort_unsaturated = np.zeros(n)
-        self.effort = np.zeros(n)
-        self.saturated = np.zeros(n, dtype=bool)
+        # dq, ddq(t-L) (eq. 18), e, de, s and the torque parts: the common output arrays.
+        ControllerOutputs.__init__(self, n)
         self._c = np.zeros(n)
         self._c_old = np.zeros(n)
 

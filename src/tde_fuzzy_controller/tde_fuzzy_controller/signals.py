@@ -11,7 +11,7 @@ from typing import Sequence
 
 import numpy as np
 
-__all__ = ['MeasuredSignals']
+__all__ = ['ControllerOutputs', 'MeasuredSignals']
 
 
 class MeasuredSignals:
@@ -72,3 +72,29 @@ class MeasuredSignals:
         self._q1[:] = q
         self._dt1 = dt
         self._e1[:] = self.e
+
+
+class ControllerOutputs:
+    """
+    The per-joint arrays every controller of the package exposes after each step.
+
+    The common interface of the TDE controller and the baselines, which the node and the
+    recorder read alike: the measured signals ``e``, ``de``, ``dq``, ``ddq_prev``, ``s`` (the
+    arrays of :class:`MeasuredSignals` itself, in ``_signals``) and the torque parts
+    ``tde``, ``injection``, ``compensator``, ``effort_unsaturated``, ``effort`` (N m) and
+    ``saturated`` (bool), all overwritten in place by each step.
+    """
+
+    def __init__(self, n: int):
+        self._signals = MeasuredSignals(n)
+        self.e = self._signals.e
+        self.de = self._signals.de
+        self.dq = self._signals.dq
+        self.ddq_prev = self._signals.ddq_prev
+        self.s = self._signals.s
+        self.tde = np.zeros(n)
+        self.injection = np.zeros(n)
+        self.compensator = np.zeros(n)
+        self.effort_unsaturated = np.zeros(n)
+        self.effort = np.zeros(n)
+        self.saturated = np.zeros(n, dtype=bool)

@@ -26,7 +26,7 @@ from typing import Sequence
 import numpy as np
 
 from .pid import check_joints, check_vector
-from ..signals import MeasuredSignals
+from ..signals import ControllerOutputs
 
 __all__ = ['ComputedTorqueConfig', 'ComputedTorqueController']
 
@@ -126,7 +126,7 @@ class _CtcSetup:
         self.model.close()
 
 
-class ComputedTorqueController:
+class ComputedTorqueController(ControllerOutputs):
     """
     BASELINE: computed torque with the URDF model, with the interface of ``TdeController``.
 
@@ -153,20 +153,9 @@ class ComputedTorqueController:
         self._setup = _CtcSetup(ComputedTorqueConfig() if config is None else config)
         self._retired: list[_CtcSetup] = []
         n = self._setup.config.n
-        self._signals = MeasuredSignals(n)
+        ControllerOutputs.__init__(self, n)
         self._u = np.zeros(n)
-        self.e = self._signals.e
-        self.de = self._signals.de
-        self.dq = self._signals.dq
-        self.ddq_prev = self._signals.ddq_prev
-        self.s = self._signals.s
-        self.tde = np.zeros(n)
-        self.injection = np.zeros(n)
-        self.compensator = np.zeros(n)
         self.mass_matrix = np.zeros((n, n))
-        self.effort_unsaturated = np.zeros(n)
-        self.effort = np.zeros(n)
-        self.saturated = np.zeros(n, dtype=bool)
 
     @property
     def config(self) -> ComputedTorqueConfig:

@@ -32,7 +32,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..signals import MeasuredSignals
+from ..signals import ControllerOutputs
 
 __all__ = ['PAPER_KD', 'PAPER_KP', 'PidConfig', 'PidEffortController', 'TUNED_GAINS']
 
@@ -186,7 +186,7 @@ class _PidSetup:
         self.sliding_kd = np.array(config.sliding_kd, dtype=float)
 
 
-class PidEffortController:
+class PidEffortController(ControllerOutputs):
     """
     BASELINE: JTC's per-joint PID on effort, with the interface of ``TdeController``.
 
@@ -214,23 +214,12 @@ class PidEffortController:
     def __init__(self, config: PidConfig | None = None):
         self._setup = _PidSetup(PidConfig() if config is None else config)
         n = self._setup.config.n
-        self._signals = MeasuredSignals(n)
+        ControllerOutputs.__init__(self, n)
         self._i_acc = np.zeros(n)    # accumulated integral term, N m
-        self.e = self._signals.e
-        self.de = self._signals.de
-        self.dq = self._signals.dq
-        self.ddq_prev = self._signals.ddq_prev
-        self.s = self._signals.s
-        self.tde = np.zeros(n)
-        self.injection = np.zeros(n)
-        self.compensator = np.zeros(n)
         self.p_term = np.zeros(n)
         self.i_term = np.zeros(n)
         self.d_term = np.zeros(n)
         self.ff_term = np.zeros(n)
-        self.effort_unsaturated = np.zeros(n)
-        self.effort = np.zeros(n)
-        self.saturated = np.zeros(n, dtype=bool)
 
     @property
     def config(self) -> PidConfig:
