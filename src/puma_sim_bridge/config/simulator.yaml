@@ -27,3 +27,4 @@ puma_sim:
     lockstep_resend_timeout: 1.0   # s, lockstep: re-send the state if no command came
     hold_at_start: true            # brake holds the arm until the first command
     autostart: true                # false: wait for a call of /puma_sim/start
+    executor: events               # events (measured fastest) | single_threaded

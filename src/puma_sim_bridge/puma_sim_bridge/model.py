@@ -244,6 +244,48 @@ class RobotParams:
             fail('position_upper', f'must be > position_lower {lower} on every joint')
 
 
+def _inverse_sym3(a00: float, a01: float, a02: float, a11: float, a12: float,
+                  a22: float) -> Tuple[float, float, float, float, float, float]:
+    """Return the upper triangle of the inverse of a symmetric 3x3 matrix, by cofactors."""
+    # Plain floats: numpy on 3x3 costs several times more per physics substep.
+    c00 = a11 * a22 - a12 * a12
+    c01 = a02 * a12 - a01 * a22
+    c02 = a01 * a12 - a02 * a11
+    inv_det = 1.0 / (a00 * c00 + a01 * c01 + a02 * c02)
+    return (c00 * inv_det, c01 * inv_det, c02 * inv_det, (a00 * a22 - a02 * a02) * inv_det,
+            (a01 * a02 - a00 * a12) * inv_det, (a00 * a11 - a01 * a01) * inv_det)
+
+
+def _spectral_norm3(e: Sequence[Sequence[float]]) -> float:
+    """
+    Return the largest singular value of a 3x3 matrix, in closed form.
+
+    The largest eigenvalue of the symmetric E^T E by the trigonometric solution of its
+    characteristic cubic (Smith, 1961): ~3 us against ~25 us for numpy's SVD on a 3x3, which
+    matters at 500 Hz.
+    """
+    (e00, e01, e02), (e10, e11, e12), (e20, e21, e22) = e
+    b00 = e00 * e00 + e10 * e10 + e20 * e20
+    b11 = e01 * e01 + e11 * e11 + e21 * e21
+    b22 = e02 * e02 + e12 * e12 + e22 * e22
+    b01 = e00 * e01 + e10 * e11 + e20 * e21
+    b02 = e00 * e02 + e10 * e12 + e20 * e22
+    b12 = e01 * e02 + e11 * e12 + e21 * e22
+    q = (b00 + b11 + b22) / 3.0
+    off = b01 * b01 + b02 * b02 + b12 * b12
+    p2 = (b00 - q) ** 2 + (b11 - q) ** 2 + (b22 - q) ** 2 + 2.0 * off
+    if p2 <= 1e-300:
+        return math.sqrt(max(q, 0.0))  # a multiple of the identity
+    p = math.sqrt(p2 / 6.0)
+    c00, c11, c22 = (b00 - q) / p, (b11 - q) / p, (b22 - q) / p
+    c01, c02, c12 = b01 / p, b02 / p, b12 / p
+    det = (c00 * (c11 * c22 - c12 * c12) - c01 * (c01 * c22 - c12 * c02) +
+           c02 * (c01 * c12 - c11 * c02))
+    r = min(max(det / 2.0, -1.0), 1.0)
+    lam = q + 2.0 * p * math.cos(math.acos(r) / 3.0)
+    return math.sqrt(max(lam, 0.0))
+
+
 def _vector3(name: str, values: Sequence[float]) -> List[float]:
     try:
         out = [float(x) for x in values]
@@ -527,17 +569,7 @@ class PumaModel:
         a11 = r1[1] + ja1
         a12 = r1[2]
         a22 = r2[2] + ja2
-        # Symmetric 3x3 inverse by cofactors.
-        c00 = a11 * a22 - a12 * a12
-        c01 = a02 * a12 - a01 * a22
-        c02 = a01 * a12 - a02 * a11
-        inv_det = 1.0 / (a00 * c00 + a01 * c01 + a02 * c02)
-        i00 = c00 * inv_det
-        i01 = c01 * inv_det
-        i02 = c02 * inv_det
-        i11 = (a00 * a22 - a02 * a02) * inv_det
-        i12 = (a01 * a02 - a00 * a12) * inv_det
-        i22 = (a00 * a11 - a01 * a01) * inv_det
+        i00, i01, i02, i11, i12, i22 = _inverse_sym3(a00, a01, a02, a11, a12, a22)
         b0, b1, b2 = self._viscous
         fv0 = -b0 * v0
         fv1 = -b1 * v1
@@ -680,12 +712,21 @@ class PumaModel:
 
         """
         mb = np.asarray(m_bar, dtype=float)
-        if mb.shape == (3,):
-            mb = np.diag(mb)
-        elif mb.shape != (3, 3):
+        if mb.shape == (3, 3):
+            e = np.eye(3) - np.linalg.solve(self.mass_matrix(q), mb)
+            return float(np.linalg.norm(e, 2))
+        if mb.shape != (3,):
             raise ValueError(f'm_bar: expected 3 values or a 3 x 3 matrix, got {m_bar!r}')
-        e = np.eye(3) - np.linalg.solve(self.mass_matrix(q), mb)
-        return float(np.linalg.norm(e, 2))
+        # Diagonal M-bar (the simulator publishes this at every step): plain floats.
+        qq = list(self._q) if q is None else _vector3('q', q)
+        r0, r1, r2 = self._pb_mass_matrix(self._body, qq)
+        ja0, ja1, ja2 = self._armature
+        i00, i01, i02, i11, i12, i22 = _inverse_sym3(r0[0] + ja0, r0[1], r0[2], r1[1] + ja1,
+                                                     r1[2], r2[2] + ja2)
+        d0, d1, d2 = (float(x) for x in mb)
+        return _spectral_norm3(((1.0 - i00 * d0, -i01 * d1, -i02 * d2),
+                                (-i01 * d0, 1.0 - i11 * d1, -i12 * d2),
+                                (-i02 * d0, -i12 * d1, 1.0 - i22 * d2)))
 
     def close(self) -> None:
         """Disconnect the PyBullet client (idempotent)."""

@@ -53,6 +53,7 @@ from tde_msgs.msg import GroundTruth
 from tde_msgs.srv import ResetSimulation
 
 from .model import PumaModel, RobotParams
+from .spin import EXECUTORS, prefer_synchronous_publication, spin
 
 __all__ = ['PumaSimNode', 'main']
 
@@ -84,6 +85,8 @@ _NODE_PARAMETERS = {
     'hold_at_start': (True, 'Hold the arm at rest (brake) until the first command.'),
     'autostart': (True, 'Start at once; false: wait for a call of ~/start (e.g. a recorder '
                         'that must not miss the first state).'),
+    'executor': ('events', 'events (rclpy EventsExecutor, the measured fastest) or '
+                           'single_threaded.'),
 }
 
 
@@ -112,6 +115,10 @@ class PumaSimNode(Node):
         params = RobotParams(**values)
         params.validate()
         p = {name: self.get_parameter(name).value for name in _NODE_PARAMETERS}
+        if p['executor'] not in EXECUTORS:
+            raise ValueError(f'executor = {p["executor"]!r}: choose one of '
+                             f'{", ".join(EXECUTORS)}')
+        self.executor_kind = p['executor']
         if p['mode'] not in _MODES:
             raise ValueError(f'mode = {p["mode"]!r}: choose one of {", ".join(_MODES)}')
         if not (math.isfinite(p['rate']) and p['rate'] > 0.0):
@@ -206,9 +213,12 @@ class PumaSimNode(Node):
             np.zeros_like(q_meas)
         effort = m.bias_torque() if self._held else m.applied_torque()
         sec, nanosec = self._sim_time()
-        self._clock_msg.clock.sec = sec
-        self._clock_msg.clock.nanosec = nanosec
-        self._clock_pub.publish(self._clock_msg)
+        # /clock and the ground truth only while somebody listens: each publish costs
+        # ~25 us of the ~0.4 ms lockstep round trip (README, Performance).
+        if self._clock_pub.get_subscription_count():
+            self._clock_msg.clock.sec = sec
+            self._clock_msg.clock.nanosec = nanosec
+            self._clock_pub.publish(self._clock_msg)
         js = self._js
         js.header.stamp.sec = sec
         js.header.stamp.nanosec = nanosec
@@ -216,6 +226,9 @@ class PumaSimNode(Node):
         js.velocity = velocity
         js.effort = effort
         self._js_pub.publish(js)
+        self._published_k = self._k
+        if not self._gt_pub.get_subscription_count():
+            return
         gt = self._gt
         gt.header.stamp = js.header.stamp
         gt.position = m.true_position()
@@ -225,7 +238,6 @@ class PumaSimNode(Node):
         gt.payload_mass = float(m.payload_mass)
         gt.stability_measure = float(m.stability_measure(self._m_bar))
         self._gt_pub.publish(gt)
-        self._published_k = self._k
 
     def _advance(self, tau: np.ndarray | None) -> None:
         """
@@ -380,12 +392,13 @@ def main(args=None) -> int:
     """Run the simulator node until shut down; return the exit code."""
     # rclpy's own SIGINT handler would shut the context down before destroy_node() can log
     # the run's summary; a KeyboardInterrupt lets the node close in order instead.
+    prefer_synchronous_publication()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     code = 0
     try:
         node = PumaSimNode()
-        rclpy.spin(node)  # in real time the pacing runs in its own thread
+        spin(node, node.executor_kind)  # in real time the pacing runs in its own thread
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ValueError as err:  # a bad parameter: one clear line, not a traceback

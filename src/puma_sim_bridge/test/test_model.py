@@ -375,6 +375,25 @@ def test_stability_measure_hand_value(model):
     assert model.stability_measure(2 * m, q) == pytest.approx(1.0, rel=1e-12)
 
 
+def test_spectral_norm_closed_form_matches_svd():
+    from puma_sim_bridge.model import _spectral_norm3
+    rng = np.random.default_rng(7)
+    cases = [rng.normal(size=(3, 3)) for _ in range(2000)]
+    cases += [np.eye(3), np.zeros((3, 3)), np.diag([3.0, -3.0, 1.0]), np.ones((3, 3)),
+              np.diag([1e-8, 2e-8, 0.0])]
+    for e in cases:
+        expected = np.linalg.norm(e, 2)
+        # acos is ill-conditioned at repeated eigenvalues: ~1e-9 relative there, 1e-15 else.
+        assert _spectral_norm3(e.tolist()) == pytest.approx(expected, rel=1e-8, abs=1e-12)
+
+
+def test_stability_measure_diagonal_fast_path_matches_full_matrix(model):
+    # The diagonal M-bar (the node's case) takes the float path, the 3x3 one numpy's.
+    for q in [(0.0, 0.0, 0.0), (0.3, -1.1, 2.0), (-2.0, 0.7, -0.4)]:
+        assert model.stability_measure(M_BAR, q) == pytest.approx(
+            model.stability_measure(np.diag(M_BAR), q), rel=1e-10)
+
+
 # --------------------------------------------------------------------------------------
 # joint limits and effort limits
 

@@ -28,6 +28,9 @@ tde_fuzzy_controller:
     control_rate: 500.0
     # Seed of tau(t-L) at activation: joint_state (reported effort) or zero.
     initial_effort: joint_state
+    # Executor of the control thread: events (rclpy EventsExecutor, measured fastest) or
+    # single_threaded. Read at start-up.
+    executor: events
     # Built-in reference: every joint goes out to each displacement and back, each move a
     # quintic of move_duration s, starting from the position at activation.
     trajectory:

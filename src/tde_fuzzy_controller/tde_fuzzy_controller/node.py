@@ -17,6 +17,7 @@ then swapped in as one object, which the next control step picks up.
 
 from __future__ import annotations
 
+import os
 import sys
 import threading
 import time
@@ -40,6 +41,15 @@ from .parameters import build_settings, FIS_FILE, fis_parameters, PARAMETERS, Se
 from .trajectory import QuinticProfile
 
 __all__ = ['TdeFuzzyControllerNode', 'main']
+
+
+def _make_executor(kind: str, context):
+    # Measured (README, Performance): the EventsExecutor takes about half the CPU per
+    # lockstep step of the SingleThreadedExecutor in this process.
+    if kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context)
+    return SingleThreadedExecutor(context=context)
 
 
 def _stamp_seconds(stamp) -> float:
@@ -95,8 +105,9 @@ class TdeFuzzyControllerNode(Node):
         self._cmd.data = [0.0] * n
         self._state = ControllerState()
         self._state.joint_names = list(config.joints)
-        self._executor = SingleThreadedExecutor(context=self.context)
+        self._executor = _make_executor(self.get_parameter('executor').value, self.context)
         self._executor.add_node(self._control)
+        self._spinning = True
         self._thread = threading.Thread(target=self._spin_control, name='control',
                                         daemon=True)
         self._thread.start()
@@ -105,15 +116,19 @@ class TdeFuzzyControllerNode(Node):
             'Hz; waiting for joint_states')
 
     def _spin_control(self) -> None:
+        # spin_once in a loop: rclpy 7.1's EventsExecutor.spin() dispatched nothing here
+        # (measured); the bounded wait lets destroy_node() stop the thread.
         try:
-            self._executor.spin()
+            while self._spinning and self.context.ok():
+                self._executor.spin_once(timeout_sec=0.1)
         except ExternalShutdownException:
             pass
 
     def destroy_node(self):
         """Stop the control thread, then destroy both nodes."""
-        self._executor.shutdown()
+        self._spinning = False
         self._thread.join(timeout=2.0)
+        self._executor.shutdown()
         self._control.destroy_node()
         close = getattr(self._settings.baseline, 'close', None)
         if close is not None:
@@ -292,6 +307,8 @@ class TdeFuzzyControllerNode(Node):
 
     def _publish_state(self, msg: JointState, dt: float, status: int, reason: str,
                        compute_time: float, law: str) -> None:
+        if not self._state_pub.get_subscription_count():
+            return  # nobody listens: ~30 us of the lockstep step saved (README, Performance)
         core = self._core
         st = self._state
         st.header.stamp = msg.header.stamp
@@ -320,6 +337,9 @@ def main(args=None) -> int:
     """Run the controller node until shut down; return the exit code."""
     # Without rclpy's SIGINT handler, Ctrl-C raises KeyboardInterrupt in spin() and the node
     # is destroyed while its context is still valid (no rosout errors at shutdown).
+    # Fast DDS publishes from the calling thread: one thread hand-off less per command
+    # (measured, README Performance); an exported RMW_FASTRTPS_PUBLICATION_MODE wins.
+    os.environ.setdefault('RMW_FASTRTPS_PUBLICATION_MODE', 'SYNCHRONOUS')
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     code = 0

@@ -19,13 +19,14 @@ from .fis_io import from_parameters, to_parameters
 from .laws import LawSetup
 from .trajectory import ProfileConfig
 
-__all__ = ['INITIAL_EFFORT', 'PARAMETERS', 'FIS_FILE', 'Settings', 'build_settings',
+__all__ = ['EXECUTORS', 'INITIAL_EFFORT', 'PARAMETERS', 'FIS_FILE', 'Settings', 'build_settings',
            'fis_parameters']
 
 _DEFAULTS = ControllerConfig()
 _PID = PidConfig()
 _CTC = ComputedTorqueConfig()
 INITIAL_EFFORT = ('joint_state', 'zero')
+EXECUTORS = ('events', 'single_threaded')
 FIS_FILE = 'fis.file'
 
 
@@ -65,6 +66,9 @@ PARAMETERS: dict[str, Spec] = {
     'initial_effort': Spec('joint_state', 'Seed of tau(t-L) at activation: joint_state (the '
                            'effort the robot reports, so the arm does not sag) or zero.',
                            ' or '.join(INITIAL_EFFORT)),
+    'executor': Spec('events', 'Executor of the control thread: events (rclpy '
+                     'EventsExecutor, the measured fastest) or single_threaded.',
+                     ' or '.join(EXECUTORS), True),
     'pid.p': Spec(list(_PID.p), 'BASELINE pid: proportional gain, N m/rad, per joint '
                   '(tuned on the simulated AT2).', '>= 0'),
     'pid.i': Spec(list(_PID.i), 'BASELINE pid: integral gain, N m/(rad s).', '>= 0'),
@@ -191,6 +195,9 @@ def build_settings(values: Mapping[str, Any], previous: Settings | None = None) 
     if values['initial_effort'] not in INITIAL_EFFORT:
         raise ValueError(f'initial_effort = {values["initial_effort"]!r}: choose one of '
                          f'{", ".join(INITIAL_EFFORT)}')
+    if values['executor'] not in EXECUTORS:
+        raise ValueError(f'executor = {values["executor"]!r}: choose one of '
+                         f'{", ".join(EXECUTORS)}')
     baseline, baseline_config = (_baseline(config, values, previous)
                                  if config.law in BASELINES else (None, None))
     return Settings(setup=LawSetup(config), period=1.0 / rate,
