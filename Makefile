@@ -36,8 +36,10 @@ test: build
 	$(RUN) colcon test-result --verbose
 	$(RUN) python -m pytest -q -p no:cacheprovider test
 
+# Timing is measured, never asserted (README, Performance). BENCH_ARGS, e.g.
+# BENCH_ARGS="--sections realtime,two_hosts --realtime-duration 60"; two_hosts needs root.
 bench: build
-	$(RUN) python benchmarks/closed_loop_bench.py
+	$(RUN) install/tde_fuzzy_controller/lib/tde_fuzzy_controller/bench $(BENCH_ARGS)
 	$(RUN) python benchmarks/fis_bench.py
 
 lock:

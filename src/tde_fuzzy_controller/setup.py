@@ -32,6 +32,8 @@ setup(
             'record = tde_fuzzy_controller.record:main',
             'report = tde_fuzzy_controller.report:main',
             'experiment = tde_fuzzy_controller.experiment:main',
+            'bench = tde_fuzzy_controller.bench:main',
+            'fault_relay = tde_fuzzy_controller.fault_relay:main',
         ],
     },
 )

@@ -8,6 +8,7 @@ find_package(std_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ControllerState.msg"
   "msg/GroundTruth.msg"
+  "msg/RealtimeTiming.msg"
   "srv/ResetSimulation.srv"
   DEPENDENCIES std_msgs
 )

@@ -28,3 +28,4 @@ puma_sim:
     hold_at_start: true            # brake holds the arm until the first command
     autostart: true                # false: wait for a call of /puma_sim/start
     executor: events               # events (measured fastest) | single_threaded
+    timing_period: 1.0             # s, realtime: period of the /puma_sim/timing report

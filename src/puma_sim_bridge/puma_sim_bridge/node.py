@@ -17,7 +17,9 @@ lockstep (default)
 realtime
     Paced by the wall clock at ``rate`` Hz, like hardware: each period applies the newest
     command; when none has arrived for ``command_timeout`` s the torque is zero (counted,
-    logged).
+    logged). ``~/timing`` reports, once per ``timing_period``, the latency from each state
+    to its command, the states whose command came too late for the next step, and the
+    publish intervals (tde_msgs/RealtimeTiming; the ``bench`` executable reads it).
 
 Before the first command the arm is held at rest by a brake (``hold_at_start``), and the
 effort it reports is the torque that holds it there (gravity), as a robot that a previous
@@ -39,29 +41,28 @@ import threading
 import time
 
 import numpy as np
-import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
-from tde_msgs.msg import GroundTruth
+from tde_msgs.msg import GroundTruth, RealtimeTiming
 from tde_msgs.srv import ResetSimulation
 
 from .model import PumaModel, RobotParams
-from .spin import EXECUTORS, prefer_synchronous_publication, spin
+from .spin import EXECUTORS, run_node
 
 __all__ = ['PumaSimNode', 'main']
 
 _MODES = ('lockstep', 'realtime')
+_RUNTIME = ('payload_mass',)  # parameters ros2 param set can change while running
 _ROBOT_DESCRIPTIONS = {
     'substep': 'Physics step, s; must divide the control period.',
     'gravity': 'Gravitational acceleration, m/s^2.',
-    'payload_mass': 'Mass of the payload at the forearm tip, kg.',
+    'payload_mass': 'Mass of the payload at the forearm tip, kg (0..10; may be changed '
+                    'while running: takes effect at the next step, state kept).',
     'armature': 'Reflected rotor inertia Jm N^2 per joint, kg m^2.',
     'viscous': 'Viscous friction per joint, N m s/rad.',
     'coulomb': 'Coulomb (kinetic) friction per joint, N m.',
@@ -87,11 +88,56 @@ _NODE_PARAMETERS = {
                         'that must not miss the first state).'),
     'executor': ('events', 'events (rclpy EventsExecutor, the measured fastest) or '
                            'single_threaded.'),
+    'timing_period': (1.0, 'realtime: wall time between ~/timing messages, s (latency, late '
+                           'commands, publish intervals).'),
 }
 
 
 def _as_param(value):
     return list(value) if isinstance(value, tuple) else value
+
+
+class _TimingWindow:
+    """
+    Real-time bookkeeping: when each state went out and when its command came back.
+
+    A command answers the newest state published before it (the controller answers each
+    state once, in order); a state still unanswered when the next period starts is late.
+    A late command that arrives after the next state went out is taken as that state's.
+    """
+
+    def __init__(self):
+        self.commands = self.answered = self.late = self.overruns = 0
+        self._t_pub = None       # wall time the newest state went out
+        self._awaiting = False   # its command has not come yet
+        self.window_start = time.monotonic()
+        self.latency: list[float] = []
+        self.intervals: list[float] = []
+
+    def on_publish(self, now: float) -> None:
+        if self._t_pub is not None:
+            self.intervals.append(now - self._t_pub)
+        self._t_pub = now
+        self._awaiting = True
+
+    def on_command(self, now: float) -> None:
+        self.commands += 1
+        if self._awaiting:
+            self.latency.append(now - self._t_pub)
+            self._awaiting = False
+
+    def on_step(self) -> None:
+        if self._t_pub is None or self.commands == 0:
+            return  # nobody commands yet (braked at start): nothing can be late
+        if self._awaiting:
+            self.late += 1
+        else:
+            self.answered += 1
+
+    def new_window(self, now: float) -> None:
+        self.window_start = now
+        self.latency = []
+        self.intervals = []
 
 
 class PumaSimNode(Node):
@@ -101,9 +147,10 @@ class PumaSimNode(Node):
         super().__init__('puma_sim', **kwargs)
         defaults = RobotParams()
         for f in dataclasses.fields(RobotParams):
+            # The payload may change while running (a payload step); the rest is the robot.
             self.declare_parameter(f.name, _as_param(getattr(defaults, f.name)),
                                    ParameterDescriptor(description=_ROBOT_DESCRIPTIONS[f.name],
-                                                       read_only=True))
+                                                       read_only=f.name not in _RUNTIME))
         for name, (default, description) in _NODE_PARAMETERS.items():
             self.declare_parameter(name, default,
                                    ParameterDescriptor(description=description, read_only=True))
@@ -131,6 +178,9 @@ class PumaSimNode(Node):
         self._mode = p['mode']
         self._m_bar = tuple(float(x) for x in p['m_bar'])
         self._command_timeout = float(p['command_timeout'])
+        self._timing_period = float(p['timing_period'])
+        if not (math.isfinite(self._timing_period) and self._timing_period > 0.0):
+            raise ValueError(f'timing_period = {self._timing_period}: must be > 0 s')
         self._resend_timeout = float(p['lockstep_resend_timeout'])
         self._hold_at_start = bool(p['hold_at_start'])
 
@@ -158,9 +208,12 @@ class PumaSimNode(Node):
         # Diagnostics keep their last 100 messages for late-joining readers (a recorder).
         diagnostics = QoSProfile(depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self._gt_pub = self.create_publisher(GroundTruth, '~/ground_truth', diagnostics)
+        self._timing_pub = self.create_publisher(RealtimeTiming, '~/timing', diagnostics)
+        self._timing = _TimingWindow()
         self._cmd_sub = self.create_subscription(
             Float64MultiArray, 'effort_controller/commands', self._on_command, qos)
         self.create_service(ResetSimulation, '~/reset', self._on_reset)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         self._started = threading.Event()
         if p['autostart']:
             self._started.set()
@@ -276,7 +329,9 @@ class PumaSimNode(Node):
             return
         self._last_cmd_wall = time.monotonic()
         if self._mode == 'realtime':
-            self._tau = tau
+            with self._lock:  # the time is read inside: a state cannot go out in between
+                self._tau = tau
+                self._timing.on_command(time.monotonic())
             return
         with self._lock:
             if not self._running:
@@ -323,17 +378,26 @@ class PumaSimNode(Node):
         while not self._started.wait(0.1):
             if not (self._running and self.context.ok()):
                 return
+        timing = self._timing
         next_wall = time.monotonic()
+        next_report = next_wall + self._timing_period
         while self._running and self.context.ok():
             with self._lock:
                 self._publish()
+                timing.on_publish(time.monotonic())
             next_wall += self._period
+            now = time.monotonic()
+            if now >= next_report:
+                self._publish_timing(now)
+                next_report += self._timing_period
             delay = next_wall - time.monotonic()
             if delay > 0.0:
                 time.sleep(delay)
             else:
+                timing.overruns += 1
                 next_wall = time.monotonic()  # overran: do not catch up in a burst
             with self._lock:
+                timing.on_step()
                 fresh = time.monotonic() - self._last_cmd_wall <= self._command_timeout
                 if self._held and not fresh:
                     self._advance(None)  # still braked, waiting for the first command
@@ -345,6 +409,41 @@ class PumaSimNode(Node):
                         f'({self.timeouts} periods so far)', throttle_duration_sec=1.0)
                     self._tau = np.zeros(len(self._names))
                 self._advance(self._tau)
+
+    def _publish_timing(self, now: float) -> None:
+        t = self._timing
+        msg = RealtimeTiming()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = self._sim_time()
+        msg.window = now - t.window_start
+        msg.steps = self.steps
+        msg.commands = t.commands
+        msg.answered = t.answered
+        msg.late = t.late
+        msg.timeouts = self.timeouts
+        msg.overruns = t.overruns
+        msg.latency = t.latency
+        msg.publish_interval = t.intervals
+        self._timing_pub.publish(msg)
+        t.new_window(now)
+
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        for p in params:
+            if p.name != 'payload_mass':
+                continue  # read-only ones never get here once declared
+            try:
+                mass = float(p.value)
+            except (TypeError, ValueError):
+                return SetParametersResult(successful=False,
+                                           reason=f'payload_mass: expected kg, got {p.value!r}')
+            if not (math.isfinite(mass) and 0.0 <= mass <= 10.0):
+                return SetParametersResult(successful=False,
+                                           reason=f'payload_mass = {mass}: must be 0..10 kg')
+            if not hasattr(self, '_model'):
+                continue  # the declaration itself: the model is built from it
+            with self._lock:  # between two steps: the state is kept, only the mass changes
+                self._model.set_payload(mass)
+            self.get_logger().info(f'payload now {mass} kg (step {self._k})')
+        return SetParametersResult(successful=True)
 
     # -- service ----------------------------------------------------------------------------
 
@@ -390,25 +489,8 @@ class PumaSimNode(Node):
 
 def main(args=None) -> int:
     """Run the simulator node until shut down; return the exit code."""
-    # rclpy's own SIGINT handler would shut the context down before destroy_node() can log
-    # the run's summary; a KeyboardInterrupt lets the node close in order instead.
-    prefer_synchronous_publication()
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    node = None
-    code = 0
-    try:
-        node = PumaSimNode()
-        spin(node, node.executor_kind)  # in real time the pacing runs in its own thread
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ValueError as err:  # a bad parameter: one clear line, not a traceback
-        rclpy.logging.get_logger('puma_sim').fatal(f'cannot start: {err}')
-        code = 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    # In real time the pacing runs in its own thread; the executor serves commands/services.
+    return run_node(PumaSimNode, 'puma_sim', lambda node: node.executor_kind, args)
 
 
 if __name__ == '__main__':

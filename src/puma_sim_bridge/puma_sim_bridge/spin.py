@@ -12,12 +12,17 @@ message.
 from __future__ import annotations
 
 import os
+import signal
+import threading
+
+from typing import Callable
 
 import rclpy
-from rclpy.executors import Executor, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
-__all__ = ['EXECUTORS', 'make_executor', 'prefer_synchronous_publication', 'spin']
+__all__ = ['EXECUTORS', 'make_executor', 'prefer_synchronous_publication', 'run_node', 'spin']
 
 EXECUTORS = ('events', 'single_threaded')
 
@@ -39,10 +44,49 @@ def make_executor(kind: str, context: rclpy.context.Context) -> Executor:
 
 
 def spin(node: Node, kind: str) -> None:
-    """Spin ``node`` until its context shuts down (KeyboardInterrupt passes through)."""
+    """Spin ``node`` until SIGINT or SIGTERM, or until its context shuts down."""
     executor = make_executor(kind, node.context)
     executor.add_node(node)
-    # spin_once in a loop rather than spin(): rclpy 7.1's EventsExecutor.spin() dispatched
-    # nothing here (measured), and the bounded wait lets Ctrl-C through.
-    while node.context.ok():
-        executor.spin_once(timeout_sec=0.1)
+    # A KeyboardInterrupt raised inside a callback would be reported by the executor as a
+    # failed callback; a flag checked between bounded waits ends the loop cleanly instead.
+    stop = threading.Event()
+    previous = {sig: signal.signal(sig, lambda signum, frame: stop.set())
+                for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        # spin_once in a loop rather than spin(): rclpy 7.1's EventsExecutor.spin()
+        # dispatched nothing here (measured).
+        while not stop.is_set() and node.context.ok():
+            executor.spin_once(timeout_sec=0.1)
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def run_node(make_node: Callable[[], Node], name: str, executor: str | Callable[[Node], str],
+             args: list[str] | None = None) -> int:
+    """
+    Run a node process: init, build the node, spin until a signal, clean up; exit code.
+
+    ``executor`` is an executor kind, or a function of the node that returns it (a
+    parameter). A ValueError while building the node (a bad parameter) becomes one fatal
+    log line under ``name`` and exit code 1 instead of a traceback. rclpy's own signal
+    handler is off: it would shut the context down before ``destroy_node()`` can log the
+    run's summary and leave rosout errors; :func:`spin` ends on the signal instead.
+    """
+    prefer_synchronous_publication()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    node = None
+    code = 0
+    try:
+        node = make_node()
+        spin(node, executor if isinstance(executor, str) else executor(node))
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ValueError as err:
+        rclpy.logging.get_logger(name).fatal(f'cannot start: {err}')
+        code = 1
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code

@@ -205,3 +205,65 @@ def test_without_autostart_the_first_state_waits_for_the_start_call(harness):
     assert future.result().success
     assert harness.spin_until(lambda: len(harness.states) >= 1)
     assert _stamp(harness.states[0]) == 0.0
+
+
+@pytest.mark.parametrize('harness', [{'mode': 'realtime', 'timing_period': 0.2}],
+                         indirect=True)
+def test_realtime_timing_reports_latency_and_late_states(harness):
+    from tde_msgs.msg import RealtimeTiming
+    timing = []
+    harness.node.create_subscription(RealtimeTiming, '/puma_sim/timing', timing.append, 100)
+    assert harness.spin_until(lambda: len(harness.states) >= 3)
+    # Answer every state at once for a while: no state is late, each has one latency.
+    answered = [0]
+    out = harness.node.create_publisher(Float64MultiArray, '/effort_controller/commands', 10)
+
+    def answer(msg):
+        answered[0] += 1
+        out.publish(Float64MultiArray(data=list(msg.effort)))
+    sub = harness.node.create_subscription(JointState, '/joint_states', answer, 100)
+    assert harness.spin_until(lambda: out.get_subscription_count() > 0)
+    assert harness.spin_until(lambda: answered[0] >= 300, timeout=10.0)
+    harness.node.destroy_subscription(sub)
+    # Then stop answering: every further state is late.
+    n = len(timing)
+    assert harness.spin_until(lambda: len(timing) >= n + 3, timeout=5.0)
+    last = timing[-1]
+    assert last.commands >= 300 and last.answered > 0
+    assert last.late > 0 and last.timeouts > 0
+    latencies = [x for m in timing for x in m.latency]
+    assert len(latencies) >= 0.9 * last.answered
+    assert all(0.0 <= x < 1.0 for x in latencies)
+    assert all(0.0 < x < 1.0 for m in timing for x in m.publish_interval)
+    assert abs(np.median([x for m in timing for x in m.publish_interval]) - 0.002) < 0.0005
+
+
+def test_payload_can_change_while_running_and_bad_values_are_rejected(harness):
+    assert harness.spin_until(lambda: len(harness.states) >= 1)
+    results = harness.node.set_parameters([Parameter('payload_mass', value=0.0)])
+    assert results[0].successful
+    assert harness.node._model.payload_mass == 0.0
+    for bad in (-1.0, 11.0, float('nan')):
+        result = harness.node.set_parameters([Parameter('payload_mass', value=bad)])[0]
+        assert not result.successful and 'payload_mass' in result.reason
+    assert harness.node._model.payload_mass == 0.0
+    # The robot's other parameters stay read-only.
+    result = harness.node.set_parameters([Parameter('gravity', value=1.0)])[0]
+    assert not result.successful
+    harness.command([0.0, 0.0, 0.0])
+    assert harness.spin_until(lambda: harness.truths[-1].payload_mass == 0.0)
+
+
+def test_pushing_into_a_joint_limit_for_seconds_stays_finite_and_inside(harness):
+    assert harness.spin_until(lambda: len(harness.states) >= 1)
+    upper = harness.node._model.params.position_upper
+    for _ in range(1500):  # 3 s of full torque towards the upper limits
+        assert harness.command([76.0, 76.0, 38.0])
+    q = np.array(harness.states[-1].position)
+    truth = harness.truths[-1]
+    assert np.isfinite(q).all() and np.isfinite(truth.velocity).all()
+    assert np.all(np.array(truth.position) <= np.array(upper) + 1e-9)
+    # At least one joint reached its stop and rests there.
+    at_stop = np.isclose(truth.position, upper, atol=1e-6)
+    assert at_stop.any()
+    assert np.all(np.abs(np.array(truth.velocity)[at_stop]) < 1e-6)

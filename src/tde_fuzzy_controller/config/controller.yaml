@@ -26,8 +26,30 @@ tde_fuzzy_controller:
     law_switch_time: 0.05
     # L = 1 / control_rate; a faster /joint_states stream is decimated to it.
     control_rate: 500.0
-    # Seed of tau(t-L) at activation: joint_state (reported effort) or zero.
+    # Seed of tau(t-L) at every (re-)activation: joint_state (the reported effort; if absent
+    # or not finite, the last published torque) or zero.
     initial_effort: joint_state
+    # TDE laws: conditional integration of e in s while a joint is saturated (anti-windup).
+    anti_windup: true
+    # Input checks. A joint state is rejected if a joint moved more than
+    # max_joint_velocity * dt + 2 position_tolerance since the last valid one (rad/s per
+    # joint; rad: allowance for noise and quantization of one sample), besides non-finite
+    # positions, wrong lengths, missing or duplicate names and stamps going backwards.
+    max_joint_velocity: [6.0, 6.0, 6.0]
+    position_tolerance: 0.001
+    # A rejected state is answered by holding the last valid torque, at most hold_steps in a
+    # row (5 = 10 ms at 500 Hz); then FAULT: fault_effort (zero, or hold the last valid
+    # torque) is published, status FAULT with the reason on ~/state, the reason logged.
+    hold_steps: 5
+    fault_effort: zero
+    # Leave FAULT after recovery_samples valid, mutually consistent states (re-activation:
+    # law reset, reference restarted from the current position); with auto_recover false
+    # only the ~/reset service (std_srvs/Trigger) re-arms.
+    auto_recover: true
+    recovery_samples: 3
+    # Watchdog: no valid state for state_timeout s of wall time means FAULT, the safe torque
+    # is repeated at 100 Hz meanwhile; a stamp gap longer than this is an outage (FAULT).
+    state_timeout: 0.1
     # Executor of the control thread: events (rclpy EventsExecutor, measured fastest) or
     # single_threaded. Read at start-up.
     executor: events

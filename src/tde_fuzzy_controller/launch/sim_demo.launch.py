@@ -5,7 +5,7 @@ import os
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, Shutdown
-from launch.substitutions import LaunchConfiguration
+from launch.substitutions import LaunchConfiguration, PythonExpression
 from launch_ros.actions import Node
 
 
@@ -17,6 +17,9 @@ def generate_launch_description():
         get_package_share_directory('puma_sim_bridge'), 'config', 'simulator.yaml')
     law = LaunchConfiguration('law')
     mode = LaunchConfiguration('mode')
+    # In lockstep a wall-clock pause of the simulator is no hazard (simulated time stops
+    # too), so the controller's watchdog waits longer than the simulator's 1 s re-send.
+    state_timeout = PythonExpression(["5.0 if '", mode, "' == 'lockstep' else 0.1"])
     return LaunchDescription([
         DeclareLaunchArgument('law', default_value='tdc', description='Control law.'),
         DeclareLaunchArgument('mode', default_value='lockstep',
@@ -25,5 +28,6 @@ def generate_launch_description():
              parameters=[simulator_yaml, {'mode': mode}], on_exit=Shutdown()),
         Node(package='tde_fuzzy_controller', executable='controller',
              name='tde_fuzzy_controller', output='screen',
-             parameters=[controller_yaml, {'law': law}], on_exit=Shutdown()),
+             parameters=[controller_yaml, {'law': law, 'state_timeout': state_timeout}],
+             on_exit=Shutdown()),
     ])

@@ -16,7 +16,7 @@ import signal
 import subprocess
 import tempfile
 import time
-from typing import Callable, Mapping
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -63,6 +63,8 @@ class RunResult:
     wall_time: float                 # s from the first to the last step
     startup_time: float              # s from starting the processes to the first step
     logs: dict[str, str] = field(default_factory=dict)
+    fault_stamps: np.ndarray = field(default_factory=lambda: np.zeros(0))  # s, FAULT states
+    applied_effort: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # N m
 
     @property
     def duration(self) -> float:
@@ -119,7 +121,10 @@ class ClosedLoop:
     def __init__(self, law: str, *, sim_params: Mapping[str, object] | None = None,
                  controller_params: Mapping[str, object] | None = None,
                  domain_id: int | None = None, log_dir: str | None = None,
-                 node_name: str = 'closed_loop_monitor'):
+                 node_name: str = 'closed_loop_monitor',
+                 prefix: Mapping[str, list[str]] | None = None,
+                 env: Mapping[str, str] | None = None,
+                 relay_params: Mapping[str, object] | None = None):
         self._domain = None
         if domain_id is None:
             # A domain of its own, reserved machine-wide the way ROS's launch_testing does
@@ -129,12 +134,18 @@ class ClosedLoop:
             domain_id = self._domain.__enter__()
         self.domain_id = domain_id
         self.log_dir = log_dir or tempfile.mkdtemp(prefix='tde_run_')
+        # ``env`` may widen discovery (the two-host bench: separate network namespaces).
         self._env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
                          ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_LOG_DIR=self.log_dir,
                          PYTHONUNBUFFERED='1')
+        self._env.update(env or {})
         # The simulator waits for our start call, so that this process sees state 0.
         sim_overrides = {'mode': 'lockstep', 'autostart': False, **(sim_params or {})}
-        ctrl_overrides = {'law': law, **(controller_params or {})}
+        # In lockstep a wall-clock pause is no hazard (simulated time stops too): the
+        # controller's watchdog waits longer than the simulator's 1 s re-send.
+        lockstep = sim_overrides['mode'] == 'lockstep'
+        ctrl_overrides = {'law': law, **({'state_timeout': 5.0} if lockstep else {}),
+                          **(controller_params or {})}
         self._commands = {
             'sim': _executable('puma_sim_bridge', 'sim') + _ros_args(
                 _share_file('puma_sim_bridge', 'config', 'simulator.yaml'), sim_overrides),
@@ -142,13 +153,22 @@ class ClosedLoop:
                 _share_file('tde_fuzzy_controller', 'config', 'controller.yaml'),
                 ctrl_overrides),
         }
+        if relay_params is not None:
+            # The fault-injection relay between them: the simulator's topics move under sim/.
+            self._commands['sim'] += ['-r', 'joint_states:=sim/joint_states',
+                                      '-r', 'effort_controller/commands:=sim/commands']
+            self._commands['relay'] = _executable('tde_fuzzy_controller', 'fault_relay') + \
+                _ros_args(None, relay_params)
+        # ``prefix``: a command to run a process under, e.g. ``ip netns exec NAME``.
+        for name, words in (prefix or {}).items():
+            self._commands[name] = list(words) + self._commands[name]
         self._node_name = node_name
         self.logs: dict[str, str] = {}
         self.started_wall = 0.0
 
     def __enter__(self) -> 'ClosedLoop':
         import rclpy
-        os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+        os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = self._env['ROS_AUTOMATIC_DISCOVERY_RANGE']
         self._context = rclpy.Context()
         rclpy.init(context=self._context, domain_id=self.domain_id)
         self.node = rclpy.create_node(self._node_name, context=self._context)
@@ -161,6 +181,11 @@ class ClosedLoop:
                                               stderr=subprocess.STDOUT)
                        for name, cmd in self._commands.items()}
         return self
+
+    @property
+    def pids(self) -> dict[str, int]:
+        """Return the process ids of the running processes by name."""
+        return {name: p.pid for name, p in self._procs.items()}
 
     def spin_once(self, timeout_sec: float = 0.1) -> None:
         """Process at most one callback of ``node``."""
@@ -204,6 +229,18 @@ class ClosedLoop:
             raise RuntimeError(failure + ''.join(
                 f'\n--- {name} log ---\n{text[-4000:]}' for name, text in self.logs.items()))
 
+    def kill(self, name: str) -> None:
+        """Kill process ``name`` outright (SIGKILL), as a crash would; its log is kept."""
+        proc = self._procs.pop(name)
+        proc.kill()
+        proc.wait()
+
+    def start(self, name: str) -> None:
+        """Start process ``name`` again (after :meth:`kill`), appending to its log."""
+        self._procs[name] = subprocess.Popen(self._commands[name], env=self._env,
+                                             stdout=self._log_files[name],
+                                             stderr=subprocess.STDOUT)
+
     def stop_processes(self) -> None:
         """Send SIGINT to both processes, wait for them and keep their logs."""
         if not self._procs:
@@ -242,13 +279,19 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
                     sim_params: Mapping[str, object] | None = None,
                     controller_params: Mapping[str, object] | None = None,
                     domain_id: int | None = None, wall_timeout: float = 600.0,
-                    log_dir: str | None = None) -> RunResult:
+                    log_dir: str | None = None,
+                    relay_params: Mapping[str, object] | None = None,
+                    events: Sequence[tuple[float, Callable[['ClosedLoop'], None]]] = (),
+                    ) -> RunResult:
     """
     Run simulator and controller in lockstep for ``duration`` s of simulated time.
 
-    ``sim_params`` and ``controller_params`` override the installed config YAMLs. Raises
-    RuntimeError (with both processes' logs) when a process dies or the run does not reach
-    ``duration`` within ``wall_timeout`` s.
+    ``sim_params`` and ``controller_params`` override the installed config YAMLs;
+    ``relay_params`` puts the fault-injection relay between them; ``events`` are
+    ``(t, action)`` pairs: ``action(loop)`` runs once the run's time (from its first step)
+    reaches ``t`` s (kill a process, call a service...). Raises RuntimeError (with the
+    processes' logs) when a process dies or the run does not reach ``duration`` within
+    ``wall_timeout`` s.
     """
     from rclpy.qos import DurabilityPolicy, QoSProfile
     from tde_msgs.msg import ControllerState, GroundTruth
@@ -259,12 +302,16 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
             'e': np.zeros((n_max, n_joints)), 's': np.zeros((n_max, n_joints)),
             'tau': np.zeros((n_max, n_joints)), 'ct': np.zeros(n_max)}
     truth: dict[int, tuple] = {}
+    faults: list[float] = []
+    pending = sorted(events, key=lambda e: e[0])
     count = [0]
     names: list[str] = []
     first_wall = [0.0]
     last_wall = [0.0]
 
     def on_state(msg: ControllerState) -> None:
+        if msg.status == ControllerState.STATUS_FAULT:
+            faults.append(msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec)
         if msg.status != ControllerState.STATUS_RUNNING or count[0] >= n_max:
             return
         i = count[0]
@@ -282,13 +329,18 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
 
     def on_truth(msg: GroundTruth) -> None:
         ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        truth[ns] = (tuple(msg.position), msg.stability_measure)
+        truth[ns] = (tuple(msg.position), msg.stability_measure, tuple(msg.applied_effort))
 
     def done() -> bool:
-        return bool(count[0]) and rows['t'][count[0] - 1] - rows['t'][0] >= duration - 1e-9
+        if not count[0]:
+            return False
+        elapsed = rows['t'][count[0] - 1] - rows['t'][0]
+        while pending and elapsed >= pending[0][0] - 1e-9:
+            pending.pop(0)[1](loop)
+        return elapsed >= duration - 1e-9
 
     loop = ClosedLoop(law, sim_params=sim_params, controller_params=controller_params,
-                      domain_id=domain_id, log_dir=log_dir)
+                      domain_id=domain_id, log_dir=log_dir, relay_params=relay_params)
     with loop:
         qos = QoSProfile(depth=2000, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         subs = [loop.node.create_subscription(ControllerState, '/tde_fuzzy_controller/state',
@@ -304,11 +356,14 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
     for i in range(n):
         ns = int(round(t[i] * 1e9))
         if ns in truth:
-            q_true, stab[i] = truth[ns]
+            q_true, stab[i], _ = truth[ns]
             true_err[i] = rows['qd'][i] - np.asarray(q_true)
+    # Every torque the simulator applied, in stamp order (also the steps the relay answered).
+    applied = np.array([truth[k][2] for k in sorted(truth)]).reshape(-1, n_joints)
     return RunResult(law=law, joint_names=names, t=t, position_desired=rows['qd'][:n],
                      position_error=rows['e'][:n], sliding_variable=rows['s'][:n],
                      effort=rows['tau'][:n], compute_time=rows['ct'][:n],
                      true_error=true_err, stability_measure=stab,
                      wall_time=last_wall[0] - first_wall[0],
-                     startup_time=first_wall[0] - loop.started_wall, logs=loop.logs)
+                     startup_time=first_wall[0] - loop.started_wall, logs=loop.logs,
+                     fault_stamps=np.array(faults), applied_effort=applied)

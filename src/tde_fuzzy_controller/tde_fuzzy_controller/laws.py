@@ -13,6 +13,11 @@ controller sees only joint positions, its own past torques and its parameters: n
 Measured signals come from the position samples alone: dq by a backward difference and the
 past acceleration ddq(t-L) by eq. (18), the central second difference, written for unequal
 sample intervals so that a late sample does not corrupt the estimate.
+
+Saturation: the torque is clipped to the effort limits, and the TDE remembers the clipped
+torque, so its part does not wind up. The one integrator, integral(e) in s, is protected by
+conditional integration while saturated (:class:`~.signals.MeasuredSignals`, ``anti_windup``
+of :class:`LawSetup`, on by default).
 """
 
 from __future__ import annotations
@@ -36,11 +41,16 @@ class LawSetup:
     Building it validates the configuration and builds the compensator (the FIS tables for
     ``tde_fuzzy``), so it is done off the control path; the controller then picks the new
     setup up at its next step, in one assignment.
+
+    ``anti_windup``: integral(e) of s is not integrated on a joint whose previous torque was
+    clipped when that would push further into saturation (see
+    :class:`~.signals.MeasuredSignals`); False: plain integration, as the paper writes s.
     """
 
-    def __init__(self, config: ControllerConfig):
+    def __init__(self, config: ControllerConfig, anti_windup: bool = True):
         config.validate()
         self.config = config
+        self.anti_windup = bool(anti_windup)
         self.kp = np.array(config.kp, dtype=float)
         self.kd = np.array(config.kd, dtype=float)
         self.m_bar = np.array(config.m_bar, dtype=float)
@@ -71,10 +81,11 @@ class TdeController(ControllerOutputs):
     ``tde``, ``injection``, ``compensator``, ``effort_unsaturated``, ``effort`` (N m) and
     ``saturated`` (bool).
 
-    Changing the setup while running is bumpless: s depends on the errors only, not on the
-    law, so it simply continues; the compensator torque Mbar K c(s) is cross-faded linearly
-    from the old setup's to the new one's over ``law_switch_time`` seconds, and the TDE and
-    injection parts are continuous anyway.
+    Changing the setup while running is bumpless: s depends on the errors (and, with
+    anti-windup, on which joints were saturated), not on the law, so it simply continues;
+    the compensator torque Mbar K c(s) is cross-faded linearly from the old setup's to the
+    new one's over ``law_switch_time`` seconds, and the TDE and injection parts are
+    continuous anyway.
     """
 
     def __init__(self, config: ControllerConfig | LawSetup):
@@ -89,22 +100,28 @@ class TdeController(ControllerOutputs):
         ControllerOutputs.__init__(self, n)
         self._c = np.zeros(n)
         self._c_old = np.zeros(n)
+        self._excess = np.zeros(n)   # effort_unsaturated - effort of the last step, N m
 
     @property
     def config(self) -> ControllerConfig:
         """Return the configuration of the current setup."""
         return self.setup.config
 
-    def reset(self, q0: Sequence[float], tau0: Sequence[float] | None = None) -> None:
+    def reset(self, q0: Sequence[float], tau0: Sequence[float] | None = None,
+              dq0: Sequence[float] | None = None, period: float = 0.0) -> None:
         """
-        Activate at rest at ``q0`` (rad) with ``tau0`` (N m) as the torque of t - L.
+        Activate at ``q0`` (rad) with ``tau0`` (N m) as the torque of t - L.
 
-        The arm is assumed at rest: the position history is filled with ``q0``, so the first
-        velocity and past acceleration are zero. ``tau0`` seeds the TDE: the torque that
-        holds the arm there (for example the effort the robot reports) makes the first TDE
-        estimate exact; zero makes the arm sag under gravity until the TDE catches up.
+        Without ``dq0`` the arm is assumed at rest: the position history is filled with
+        ``q0``, so the first velocity and past acceleration are zero; with ``dq0`` (rad/s,
+        e.g. the velocity the robot reports) and the sample ``period`` the history moves
+        at that velocity (see :meth:`MeasuredSignals.reset`). ``tau0`` seeds the TDE: the
+        torque that acts on the arm there (for example the effort the robot reports) makes
+        the first TDE estimate exact; zero makes the arm sag under gravity until the TDE
+        catches up.
         """
-        self._signals.reset(q0)
+        self._signals.reset(q0, dq0, period)
+        self._excess[:] = 0.0
         self._tau1[:] = 0.0 if tau0 is None else tau0
         self._active = self.setup
         self._fade_from = None
@@ -125,7 +142,8 @@ class TdeController(ControllerOutputs):
         kp = setup.kp
         kd = setup.kd
         m_bar = setup.m_bar
-        self._signals.update(q, dt, q_d, dq_d, kp, kd)
+        self._signals.update(q, dt, q_d, dq_d, kp, kd,
+                             self._excess if setup.anti_windup else None)
 
         np.multiply(m_bar, self.ddq_prev, out=self.tde)
         np.subtract(self._tau1, self.tde, out=self.tde)
@@ -136,6 +154,7 @@ class TdeController(ControllerOutputs):
 
         np.clip(self.effort_unsaturated, setup.neg_limits, setup.limits, out=self.effort)
         np.not_equal(self.effort, self.effort_unsaturated, out=self.saturated)
+        np.subtract(self.effort_unsaturated, self.effort, out=self._excess)
 
         # The TDE needs the torque that really acted, so it remembers the clipped one.
         self._tau1[:] = self.effort

@@ -13,47 +13,66 @@ publishers live on a companion node ``tde_fuzzy_controller_control``, spun by it
 in its own thread. A parameter change is validated and its FIS tables are built in the
 parameter thread while the control thread goes on with the old settings; the new settings are
 then swapped in as one object, which the next control step picks up.
+
+Input supervision (:mod:`.supervisor`, where the checks are listed): every JointState is
+checked (names, lengths, stamps, finite and physically possible positions). A rejected one
+is answered by HOLDING the last valid torque, for at most ``hold_steps`` in a row; then the
+controller is in FAULT: it publishes the safe torque (``fault_effort``: zero, or the last
+valid torque), status FAULT with the reason in ``~/state``, and logs the reason (throttled).
+A held sample is reported with status FAULT too (its law step did not run; the message says
+"input rejected"), with a reason starting "holding the last valid torque (k/hold_steps)";
+the controller stays active through a hold.
+A watchdog timer of the control node (100 Hz) enters FAULT when no valid state came for
+``state_timeout`` s of wall time and repeats the safe torque while none arrives. FAULT ends
+with ``auto_recover`` after ``recovery_samples`` consistent samples, or by the ``~/reset``
+service (std_srvs/Trigger; the request is handed to the control thread, which re-activates
+at the next valid sample). Before the first valid sample nothing is commanded.
+
+Re-activation is the first activation again: the law is reset with tau(t-L) seeded from the
+JointState effort (``initial_effort: joint_state``, if present and finite; else the last
+published torque; ``initial_effort: zero``: zero), and the reference restarts at rest from
+the current position. Bound: for the TDE laws the first torque after it equals the seed
+(e = de = 0, ddq(t-L) = 0, s = 0), so the only jump of the command is |seed - last published
+torque|; pid starts from the seed too (within its i_clamp), ctc from its model's holding
+torque.
+
+Output: every published torque is finite and within ``effort_limits``: the command is clipped
+into the message as the last operation before publishing, and a non-finite torque of the
+law is never sent (FAULT instead).
 """
 
 from __future__ import annotations
 
-import os
+import math
 import sys
 import threading
 import time
 
 import numpy as np
+from puma_sim_bridge.spin import make_executor, run_node
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
 from tde_msgs.msg import ControllerState
 
 from .fis import FisConfig
 from .fis_io import read_fis
 from .laws import TdeController
 from .parameters import build_settings, FIS_FILE, fis_parameters, PARAMETERS, Settings
+from .supervisor import RUNNING, Supervisor, Verdict, WATCHDOG_PERIOD
 from .trajectory import QuinticProfile
 
 __all__ = ['TdeFuzzyControllerNode', 'main']
 
 
-def _make_executor(kind: str, context):
-    # Measured (README, Performance): the EventsExecutor takes about half the CPU per
-    # lockstep step of the SingleThreadedExecutor in this process.
-    if kind == 'events':
-        from rclpy.experimental import EventsExecutor
-        return EventsExecutor(context=context)
-    return SingleThreadedExecutor(context=context)
-
-
-def _stamp_seconds(stamp) -> float:
-    return stamp.sec + 1e-9 * stamp.nanosec
+#: s of wall time: a repeated stamp is answered again only this long after our last answer.
+REPEAT_GUARD = 0.2
 
 
 class TdeFuzzyControllerNode(Node):
@@ -73,19 +92,19 @@ class TdeFuzzyControllerNode(Node):
         self._core = self._settings.baseline or self._tde
         self._profile: QuinticProfile | None = None
         n = config.n
-        self._q = np.zeros(n)
+        self._sup = Supervisor(config.joints)   # input checks, hold, FAULT, watchdog
+        self._q = self._sup.q
         self._q_d = np.zeros(n)
         self._dq_d = np.zeros(n)
         self._ddq_d = np.zeros(n)
-        self._index: np.ndarray | None = None   # JointState position index per joint
-        self._index_names: list[str] | None = None
         self._t0 = 0.0
-        self._t_last: float | None = None
-        self._active = False
+        self._stamp = None            # stamp of the last joint state received
         self._switched = False
         self.steps = 0
-        self.rejected = 0
+        self.activations = 0
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        # Re-arm by hand; runs in the parameter thread, hands a request to the control thread.
+        self._reset_srv = self.create_service(Trigger, '~/reset', self._on_reset)
 
         # The control path: its own node, executor and thread.
         self._control = rclpy.create_node(f'{self.get_name()}_control',
@@ -101,11 +120,19 @@ class TdeFuzzyControllerNode(Node):
             QoSProfile(depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL))
         self._sub = self._control.create_subscription(
             JointState, 'joint_states', self._on_joint_state, qos)
+        # The command of a control step is clipped straight into the message's own buffer
+        # (cheaper than the data setter); it holds the last valid torque while holding.
         self._cmd = Float64MultiArray()
         self._cmd.data = [0.0] * n
+        self._cmd_view = np.frombuffer(self._cmd.data, dtype=np.float64)
+        self._zero_cmd = Float64MultiArray()
+        self._zero_cmd.data = [0.0] * n
+        self._last_cmd: Float64MultiArray | None = None   # the message published last
+        self._last_cmd_wall = -math.inf   # perf_counter time of that publication
         self._state = ControllerState()
         self._state.joint_names = list(config.joints)
-        self._executor = _make_executor(self.get_parameter('executor').value, self.context)
+        self._watchdog = self._control.create_timer(WATCHDOG_PERIOD, self._on_watchdog)
+        self._executor = make_executor(self.get_parameter('executor').value, self.context)
         self._executor.add_node(self._control)
         self._spinning = True
         self._thread = threading.Thread(target=self._spin_control, name='control',
@@ -185,7 +212,8 @@ class TdeFuzzyControllerNode(Node):
         except (ValueError, TypeError, OSError) as err:
             return SetParametersResult(successful=False, reason=str(err))
         self._settings = settings  # one assignment; the control thread picks it up
-        if any(p.name.startswith('trajectory.') for p in params) and self._active:
+        if any(p.name.startswith('trajectory.') for p in params) and \
+                self._sup.mode == RUNNING:
             self.get_logger().info('trajectory changed: applies at the next activation')
         if any(p.name == FIS_FILE for p in params) and values[FIS_FILE]:
             self._mirror_fis_file(values)
@@ -216,31 +244,13 @@ class TdeFuzzyControllerNode(Node):
 
     # -- control path -----------------------------------------------------------------------
 
-    def _map(self, msg: JointState) -> bool:
-        """Copy the positions of our joints from ``msg`` into self._q; False if impossible."""
-        if msg.name != self._index_names:
-            try:
-                self._index = np.array([msg.name.index(j) for j in self._core.config.joints])
-            except ValueError:
-                self._reject(f'joint_states lacks one of {list(self._core.config.joints)}: '
-                             f'got {list(msg.name)}')
-                return False
-            self._index_names = list(msg.name)
-        if len(msg.position) != len(msg.name):
-            self._reject(f'joint_states has {len(msg.name)} names but '
-                         f'{len(msg.position)} positions')
-            return False
-        np.take(msg.position, self._index, out=self._q)
-        if not np.isfinite(self._q).all():
-            self._reject('joint_states has a non-finite position')
-            return False
-        return True
-
-    def _reject(self, reason: str) -> None:
-        self.rejected += 1
-        self.get_logger().warn(f'state rejected: {reason}', throttle_duration_sec=1.0)
+    @property
+    def rejected(self) -> int:
+        """Return the number of joint states rejected so far."""
+        return self._sup.rejected
 
     def _on_joint_state(self, msg: JointState) -> None:
+        wall = time.perf_counter()   # steady: the watchdog's clock too
         settings = self._settings  # read once: one step, one consistent set of parameters
         if settings.setup is not self._tde.setup:
             self._tde.setup = settings.setup
@@ -250,68 +260,150 @@ class TdeFuzzyControllerNode(Node):
             # torque; the reference goes on.
             self._core = core
             self._switched = True
-        t = _stamp_seconds(msg.header.stamp)
-        if self._t_last is not None:
-            if t == self._t_last:
-                # The same sample again: a lockstep simulator re-sends when our answer was
-                # lost. Answer again with the same command; the state is not processed twice.
-                self._cmd_pub.publish(self._cmd)
-                return
-            if t < self._t_last:
-                self._reject(f'stamp went backwards by {self._t_last - t:.6f} s')
-                return
-            if t - self._t_last < 0.9 * settings.period:
-                return  # decimate a faster stream to the control rate
-        wall = time.perf_counter()
-        if not self._map(msg):
-            return
-        if not self._active:
-            self._activate(msg, t, settings)
-            dt = settings.period
-        else:
-            dt = t - self._t_last
+        stamp = msg.header.stamp
+        self._stamp = stamp
+        t = stamp.sec + 1e-9 * stamp.nanosec
+        sup = self._sup
+        verdict = sup.check(msg.name, msg.position, msg.velocity, msg.effort, t, wall,
+                            settings.supervision, settings.period)
+        if verdict == Verdict.STEP:
             if self._switched:
-                self._core.reset(self._q, np.array(self._cmd.data))
+                self._core.reset(self._q, self._cmd_view.copy())
+                self._switched = False
                 self.get_logger().info(f'now running {settings.config.law}')
-        self._switched = False
+        elif verdict == Verdict.ACTIVATE:
+            self._activate(msg, t, settings)
+        else:
+            self._off_nominal(verdict, msg, wall, settings)
+            return
         self._profile.sample(t - self._t0, self._q_d, self._dq_d, self._ddq_d)
+        dt = sup.dt
         effort = self._core.step(self._q, dt, self._q_d, self._dq_d, self._ddq_d)
-        status = ControllerState.STATUS_RUNNING
-        reason = ''
         if not np.isfinite(effort).all():  # defensive: never send a non-finite torque
-            effort = np.zeros_like(effort)
-            status = ControllerState.STATUS_FAULT
-            reason = 'non-finite torque computed: zero torque sent, re-activating'
-            self.get_logger().error(reason, throttle_duration_sec=1.0)
-            self._active = False
-        self._t_last = t
-        self._cmd.data = effort
+            self._non_finite(wall, settings)
+            return
+        # The last operation before publishing: clip to the limits, into the message.
+        np.clip(effort, settings.setup.neg_limits, settings.setup.limits, out=self._cmd_view)
         compute_time = time.perf_counter() - wall  # input check to command ready, no DDS
         self._cmd_pub.publish(self._cmd)
+        self._last_cmd = self._cmd
+        self._last_cmd_wall = wall
         self.steps += 1
-        self._publish_state(msg, dt, status, reason, compute_time, settings.config.law)
+        self._publish_state(stamp, dt, ControllerState.STATUS_RUNNING, '', compute_time,
+                            settings.config.law, self._cmd)
 
     def _activate(self, msg: JointState, t: float, settings: Settings) -> None:
+        """(Re-)activate: reset the law with the seed torque, restart the reference here."""
         tau0 = None
-        if settings.initial_effort == 'joint_state' and len(msg.effort) == len(msg.name):
-            effort = np.take(msg.effort, self._index)
-            if np.isfinite(effort).all():
-                tau0 = np.clip(effort, settings.setup.neg_limits, settings.setup.limits)
-        self._core.reset(self._q, tau0)
+        source = 'zero'
+        if settings.initial_effort == 'joint_state':
+            if len(msg.effort):   # the supervisor checked: one per name, or none
+                effort = np.take(msg.effort, self._sup.index)
+                if np.isfinite(effort).all():
+                    tau0 = np.clip(effort, settings.setup.neg_limits, settings.setup.limits)
+                    source = 'joint_states effort'
+            if tau0 is None and self._last_cmd is not None:
+                tau0 = np.array(self._last_cmd.data)
+                source = 'the last published torque'
+        # The reported velocity, if any, starts the history moving (a re-activation of a
+        # moving arm must not see a phantom acceleration); none: the arm is taken at rest.
+        dq0 = None
+        if len(msg.velocity):   # the supervisor checked: one per name, or none
+            velocity = np.take(msg.velocity, self._sup.index)
+            if np.isfinite(velocity).all():
+                dq0 = velocity
+        self._core.reset(self._q, tau0, dq0, settings.period)
         self._profile = QuinticProfile(settings.config.trajectory, self._q)
         self._t0 = t
-        self._active = True
+        self._switched = False
+        what = 're-activated' if self.activations else 'activated'
+        self.activations += 1
         self.get_logger().info(
-            f'activated at t={t:.3f} s, q0={np.round(np.degrees(self._q), 4).tolist()} deg, '
-            f'tau(t-L) seeded from {"joint_states effort" if tau0 is not None else "zero"}')
+            f'{what} at t={t:.3f} s, q0={np.round(np.degrees(self._q), 4).tolist()} deg, '
+            f'tau(t-L) seeded from {source}', throttle_duration_sec=1.0)
 
-    def _publish_state(self, msg: JointState, dt: float, status: int, reason: str,
-                       compute_time: float, law: str) -> None:
+    def _safe_cmd(self, settings: Settings) -> Float64MultiArray:
+        """Return the command of FAULT: zeros, or the last valid torque (held)."""
+        return self._zero_cmd if settings.supervision.fault_effort == 'zero' else self._cmd
+
+    def _off_nominal(self, verdict: int, msg: JointState, wall: float,
+                     settings: Settings) -> None:
+        """Answer a joint state that is repeated, decimated, rejected, or comes in FAULT."""
+        if verdict == Verdict.REPEAT:
+            # The same sample again: a lockstep simulator re-sends when our answer was
+            # lost. Answer again with the same command; the state is not processed twice.
+            # A copy that arrives within REPEAT_GUARD of our answer is not such a re-send
+            # (the simulator waits 1 s of silence first) but a queued duplicate, e.g. of the
+            # re-sends a restarting controller finds waiting: a second answer to it would
+            # step the simulator twice and delay every later command by one period.
+            if self._last_cmd is not None and wall - self._last_cmd_wall >= REPEAT_GUARD:
+                self._cmd_pub.publish(self._last_cmd)
+                self._last_cmd_wall = wall
+            return
+        if verdict == Verdict.SKIP:
+            return  # decimate a faster stream to the control rate
+        sup = self._sup
+        law = settings.config.law
+        logger = self.get_logger()
+        if verdict == Verdict.IGNORE:
+            logger.warn(f'state rejected: {sup.reason}', throttle_duration_sec=1.0)
+            self._publish_state(msg.header.stamp, 0.0, ControllerState.STATUS_WAITING,
+                                sup.reason, time.perf_counter() - wall, law, None)
+            return
+        if verdict == Verdict.HOLD:
+            cmd = self._cmd   # untouched since the last valid step: the last valid torque
+            logger.warn(f'state rejected, {sup.reason}', throttle_duration_sec=1.0)
+        else:
+            cmd = self._safe_cmd(settings)
+            logger.error(sup.reason, throttle_duration_sec=1.0)
+        compute_time = time.perf_counter() - wall
+        self._cmd_pub.publish(cmd)
+        self._last_cmd = cmd
+        self._last_cmd_wall = time.perf_counter()
+        self._publish_state(msg.header.stamp, sup.since_valid,
+                            ControllerState.STATUS_FAULT, sup.reason, compute_time, law, cmd)
+
+    def _non_finite(self, wall: float, settings: Settings) -> None:
+        """Enter FAULT and send the safe torque: the law computed a non-finite torque."""
+        sup = self._sup
+        sup.fail('non-finite torque computed', settings.supervision)
+        cmd = self._safe_cmd(settings)
+        self.get_logger().error(sup.reason, throttle_duration_sec=1.0)
+        self._cmd_pub.publish(cmd)
+        self._last_cmd = cmd
+        self._last_cmd_wall = time.perf_counter()
+        self._publish_state(self._stamp, sup.dt, ControllerState.STATUS_FAULT, sup.reason,
+                            time.perf_counter() - wall, settings.config.law, cmd)
+
+    def _on_watchdog(self) -> None:
+        """Timer of the control thread: FAULT and the safe torque while no state arrives."""
+        settings = self._settings
+        sup = self._sup
+        if not sup.watchdog(time.perf_counter(), settings.supervision):
+            return
+        cmd = self._safe_cmd(settings)
+        self._cmd_pub.publish(cmd)
+        self._last_cmd = cmd
+        self._last_cmd_wall = time.perf_counter()
+        self.get_logger().error(sup.reason, throttle_duration_sec=1.0)
+        self._publish_state(self._stamp, 0.0, ControllerState.STATUS_FAULT, sup.reason, 0.0,
+                            settings.config.law, cmd)
+
+    def _on_reset(self, request: Trigger.Request, response: Trigger.Response):
+        """``~/reset``: clear FAULT, re-activate at the next valid sample (control thread)."""
+        response.message = self._sup.request_rearm()
+        response.success = True
+        self.get_logger().info(f'reset: {response.message}')
+        return response
+
+    def _publish_state(self, stamp, dt: float, status: int, reason: str,
+                       compute_time: float, law: str, cmd: Float64MultiArray | None) -> None:
         if not self._state_pub.get_subscription_count():
             return  # nobody listens: ~30 us of the lockstep step saved (README, Performance)
         core = self._core
         st = self._state
-        st.header.stamp = msg.header.stamp
+        if stamp is not None:
+            st.header.stamp = stamp
         st.law = law
         st.status = status
         st.status_reason = reason
@@ -326,7 +418,7 @@ class TdeFuzzyControllerNode(Node):
         st.injection = core.injection
         st.compensator = core.compensator
         st.effort_unsaturated = core.effort_unsaturated
-        st.effort = self._cmd.data
+        st.effort = cmd.data if cmd is not None else []
         st.saturated = core.saturated.tolist()
         st.sample_interval = dt
         st.compute_time = compute_time
@@ -335,27 +427,8 @@ class TdeFuzzyControllerNode(Node):
 
 def main(args=None) -> int:
     """Run the controller node until shut down; return the exit code."""
-    # Without rclpy's SIGINT handler, Ctrl-C raises KeyboardInterrupt in spin() and the node
-    # is destroyed while its context is still valid (no rosout errors at shutdown).
-    # Fast DDS publishes from the calling thread: one thread hand-off less per command
-    # (measured, README Performance); an exported RMW_FASTRTPS_PUBLICATION_MODE wins.
-    os.environ.setdefault('RMW_FASTRTPS_PUBLICATION_MODE', 'SYNCHRONOUS')
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    node = None
-    code = 0
-    try:
-        node = TdeFuzzyControllerNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ValueError as err:  # a bad parameter: one clear line, not a traceback
-        rclpy.logging.get_logger('tde_fuzzy_controller').fatal(f'cannot start: {err}')
-        code = 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    # The parameter node is spun here; the control path has its own executor and thread.
+    return run_node(TdeFuzzyControllerNode, 'tde_fuzzy_controller', 'single_threaded', args)
 
 
 if __name__ == '__main__':

@@ -17,6 +17,7 @@ from .config import BASELINES, ControllerConfig, LAWS
 from .fis import DEFUZZIFIERS, FisConfig
 from .fis_io import from_parameters, to_parameters
 from .laws import LawSetup
+from .supervisor import FAULT_EFFORTS, SupervisorConfig
 from .trajectory import ProfileConfig
 
 __all__ = ['EXECUTORS', 'INITIAL_EFFORT', 'PARAMETERS', 'FIS_FILE', 'Settings', 'build_settings',
@@ -25,6 +26,7 @@ __all__ = ['EXECUTORS', 'INITIAL_EFFORT', 'PARAMETERS', 'FIS_FILE', 'Settings', 
 _DEFAULTS = ControllerConfig()
 _PID = PidConfig()
 _CTC = ComputedTorqueConfig()
+_SUP = SupervisorConfig()
 INITIAL_EFFORT = ('joint_state', 'zero')
 EXECUTORS = ('events', 'single_threaded')
 FIS_FILE = 'fis.file'
@@ -63,9 +65,40 @@ PARAMETERS: dict[str, Spec] = {
                             '>= 0'),
     'control_rate': Spec(500.0, 'Control rate, Hz (L = 1/rate); a faster joint state stream '
                          'is decimated.', '> 0'),
-    'initial_effort': Spec('joint_state', 'Seed of tau(t-L) at activation: joint_state (the '
-                           'effort the robot reports, so the arm does not sag) or zero.',
-                           ' or '.join(INITIAL_EFFORT)),
+    'initial_effort': Spec('joint_state', 'Seed of tau(t-L) at every (re-)activation: '
+                           'joint_state (the effort the robot reports, so the arm does not '
+                           'sag; if absent or not finite, the last published torque) or '
+                           'zero.', ' or '.join(INITIAL_EFFORT)),
+    'anti_windup': Spec(True, 'TDE laws: conditional integration of e in s while saturated '
+                        '(e is not integrated on a joint whose last torque was clipped when '
+                        'that pushes further into saturation); false: plain integration.',
+                        'true or false'),
+    'max_joint_velocity': Spec(list(_SUP.max_joint_velocity), 'Input check: fastest speed '
+                               'the arm can physically reach, rad/s, per joint. A joint state '
+                               'whose position moved more than max_joint_velocity * dt + 2 '
+                               'position_tolerance from the last valid one is rejected.',
+                               'one finite value > 0 per joint'),
+    'position_tolerance': Spec(_SUP.position_tolerance, 'Input check: allowance for noise '
+                               'and quantization of one position sample, rad, in the jump '
+                               'bound (the AT2 encoder count is 6.4e-6 rad).', 'finite, >= 0'),
+    'hold_steps': Spec(_SUP.hold_steps, 'A rejected joint state is answered by holding the '
+                       'last valid torque, for at most this many in a row; the next one '
+                       'enters FAULT (0: FAULT at once). 5 = 10 ms at 500 Hz.',
+                       'integer >= 0'),
+    'fault_effort': Spec(_SUP.fault_effort, 'Torque published in FAULT: zero, or hold (the '
+                         'last valid torque). Logged, and status FAULT with the reason in '
+                         '~/state.', ' or '.join(FAULT_EFFORTS)),
+    'auto_recover': Spec(_SUP.auto_recover, 'Leave FAULT by itself after recovery_samples '
+                         'consistent joint states (then re-activation: law reset, reference '
+                         'restarted from the current position); false: only the ~/reset '
+                         'service re-arms.', 'true or false'),
+    'recovery_samples': Spec(_SUP.recovery_samples, 'Valid joint states in a row, each within '
+                             'the position-jump bound of the previous one, that end a FAULT '
+                             '(auto_recover).', 'integer >= 1'),
+    'state_timeout': Spec(_SUP.state_timeout, 'Watchdog: no valid joint state for this long '
+                          '(s of steady wall time) while active means FAULT, the safe torque '
+                          'repeated at 100 Hz; a stamp gap longer than this is an outage '
+                          '(FAULT, then recovery).', 'finite, > 0 s'),
     'executor': Spec('events', 'Executor of the control thread: events (rclpy '
                      'EventsExecutor, the measured fastest) or single_threaded.',
                      ' or '.join(EXECUTORS), True),
@@ -132,6 +165,7 @@ class Settings:
     initial_effort: str
     baseline: Any = None
     baseline_config: Any = None
+    supervision: SupervisorConfig = SupervisorConfig()
 
     @property
     def config(self) -> ControllerConfig:
@@ -198,8 +232,17 @@ def build_settings(values: Mapping[str, Any], previous: Settings | None = None) 
     if values['executor'] not in EXECUTORS:
         raise ValueError(f'executor = {values["executor"]!r}: choose one of '
                          f'{", ".join(EXECUTORS)}')
+    if not isinstance(values['anti_windup'], bool):
+        raise ValueError(f'anti_windup = {values["anti_windup"]!r}: must be true or false')
+    supervision = SupervisorConfig(
+        max_joint_velocity=_floats(values, 'max_joint_velocity'),
+        position_tolerance=values['position_tolerance'], hold_steps=values['hold_steps'],
+        fault_effort=values['fault_effort'], auto_recover=values['auto_recover'],
+        recovery_samples=values['recovery_samples'], state_timeout=values['state_timeout'])
+    supervision.validate(config.n)
     baseline, baseline_config = (_baseline(config, values, previous)
                                  if config.law in BASELINES else (None, None))
-    return Settings(setup=LawSetup(config), period=1.0 / rate,
-                    initial_effort=values['initial_effort'], baseline=baseline,
-                    baseline_config=baseline_config)
+    return Settings(setup=LawSetup(config, anti_windup=values['anti_windup']),
+                    period=1.0 / rate, initial_effort=values['initial_effort'],
+                    baseline=baseline, baseline_config=baseline_config,
+                    supervision=supervision)

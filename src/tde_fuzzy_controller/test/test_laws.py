@@ -189,18 +189,19 @@ def test_fuzzy_compensator_uses_the_fis():
     assert c.compensator[2] == 0.0
 
 
-def _run_and_switch(switch_time, new_law='tdc', n_before=5, n_after=40):
+def _run_and_switch(switch_time, new_law='tdc', n_before=5, n_after=40, anti_windup=True):
     """Drive a controller with a constant error, switch law, record the compensator torque."""
     from dataclasses import replace
     from tde_fuzzy_controller.laws import LawSetup
-    c = _controller(law='tde_ivf', law_switch_time=switch_time)
+    c = TdeController(LawSetup(ControllerConfig(law='tde_ivf', law_switch_time=switch_time),
+                               anti_windup=anti_windup))
     c.reset([0.0, 0.0, 0.0], tau0=[0.0, 0.0, 0.0])
     z = np.zeros(3)
     q_d = np.array([0.01, 0.01, 0.01])
     history = []
     for k in range(n_before + n_after):
         if k == n_before:
-            c.setup = LawSetup(replace(c.config, law=new_law))
+            c.setup = LawSetup(replace(c.config, law=new_law), anti_windup=anti_windup)
         c.step(z.copy(), L, q_d if k else z, z, z)
         history.append(c.compensator.copy())
     return np.array(history), c
@@ -226,7 +227,29 @@ def test_switching_with_zero_fade_time_is_immediate():
 
 
 def test_s_is_not_reset_by_a_law_switch():
-    _, switched = _run_and_switch(0.05, new_law='tde_tsm')
-    history, same = _run_and_switch(0.05, new_law='tde_ivf')
-    # Same errors, so the same s whatever the law (the arm does not move in this test).
+    # Without anti-windup s depends on the errors only. (The arm does not move in this test,
+    # so the torque of both runs saturates, at times that depend on the law; with
+    # anti-windup s then also depends on when, see test_anti_windup_*.)
+    _, switched = _run_and_switch(0.05, new_law='tde_tsm', anti_windup=False)
+    history, same = _run_and_switch(0.05, new_law='tde_ivf', anti_windup=False)
+    # Same errors, so the same s whatever the law.
     np.testing.assert_allclose(switched.s, same.s)
+
+
+@pytest.mark.parametrize('law', ['tdc', 'tde_ivf', 'tde_tsm', 'tde_fuzzy'])
+def test_first_torque_after_a_reactivation_is_the_seed(law):
+    """The node's documented bound: re-activation jumps by |seed - last torque| only."""
+    c = _controller(law=law)
+    c.reset([0.0, 0.0, 0.0], tau0=[0.0, 20.0, 5.0])
+    z = np.zeros(3)
+    for k in range(20):   # run with errors and a moving arm, so that every state is nonzero
+        c.step(np.array([1e-4 * k, -2e-4 * k, 3e-4 * k]), L, np.array([0.01, 0.02, -0.01]),
+               np.array([0.1, 0.0, 0.0]), np.array([1.0, 0.0, 0.0]))
+    assert np.abs(c.s).min() > 0.0
+    seed = np.array([1.0, 18.0, 4.0])
+    q0 = np.array([0.3, -0.2, 0.1])
+    c.reset(q0, tau0=seed)
+    # The reference restarts at rest from q0: q_d = q0, dq_d = ddq_d = 0.
+    tau = c.step(q0.copy(), L, q0.copy(), z, z)
+    np.testing.assert_array_equal(tau, seed)
+    np.testing.assert_array_equal(c.s, 0.0)

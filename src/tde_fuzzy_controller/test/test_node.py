@@ -1,6 +1,7 @@
 """Node tests of tde_fuzzy_controller with rclpy in-process (no other process)."""
 
 import os
+import time
 from typing import Callable, NamedTuple
 
 import domain_coordinator
@@ -29,20 +30,33 @@ class Harness(NamedTuple):
     spin_until: Callable
 
 
+#: The default effort_limits: no published torque may exceed them (checked after every test).
+LIMITS = np.array([76.0, 76.0, 38.0])
+
+
 @pytest.fixture
-def harness():
-    """Start the controller node and a peer that feeds it states and records its output."""
+def harness(request):
+    """
+    Start the controller node and a peer that feeds it states and records its output.
+
+    Indirect parameter: a dict of parameter overrides. By default ``state_timeout`` is 5 s,
+    so that the watchdog stays out of the tests that wait for an answer that never comes;
+    the watchdog tests set it. After the test every published command is checked: finite
+    and within the default effort limits.
+    """
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    overrides = {'state_timeout': 5.0, **getattr(request, 'param', {})}
     context = rclpy.Context()
     domain = domain_coordinator.domain_id()  # a free ROS_DOMAIN_ID, reserved
     rclpy.init(context=context, domain_id=domain.__enter__())
-    node = TdeFuzzyControllerNode(context=context)
+    node = TdeFuzzyControllerNode(context=context, parameter_overrides=[
+        Parameter(name, value=value) for name, value in overrides.items()])
     peer = rclpy.create_node('peer', context=context)
     commands, states = [], []
     peer.create_subscription(Float64MultiArray, '/effort_controller/commands',
-                             lambda m: commands.append(list(m.data)), 10)
+                             lambda m: commands.append(list(m.data)), 100)
     peer.create_subscription(ControllerState, '/tde_fuzzy_controller/state',
-                             states.append, 10)
+                             states.append, 100)
     pub = peer.create_publisher(JointState, '/joint_states', 10)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
@@ -59,7 +73,7 @@ def harness():
     assert spin_until(lambda: pub.get_subscription_count() > 0 and
                       node._cmd_pub.get_subscription_count() > 0)
 
-    def send(t, positions, names=JOINTS, effort=None):
+    def send(t, positions, names=JOINTS, effort=None, velocity=None, timeout=0.5):
         msg = JointState()
         msg.header.stamp.sec = int(t)
         msg.header.stamp.nanosec = int(round((t - int(t)) * 1e9))
@@ -67,13 +81,23 @@ def harness():
         msg.position = [float(x) for x in positions]
         if effort is not None:
             msg.effort = [float(x) for x in effort]
+        if velocity is not None:
+            msg.velocity = [float(x) for x in velocity]
         before, before_states = len(commands), len(states)
+        stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+
+        def answered():   # the state of this very sample (the watchdog's too carry stamps)
+            return len(commands) > before and any(
+                (m.header.stamp.sec, m.header.stamp.nanosec) == stamp
+                for m in states[before_states:])
         pub.publish(msg)
-        spin_until(lambda: len(commands) > before and len(states) > before_states,
-                   timeout=0.5)
+        spin_until(answered, timeout=timeout)
         return len(commands) > before
 
     yield Harness(node, send, commands, states, peer, spin_until)
+    published = np.array(commands).reshape(-1, 3)
+    assert np.isfinite(published).all(), 'a non-finite torque was published'
+    assert (np.abs(published) <= LIMITS).all(), 'a torque beyond effort_limits was published'
     executor.shutdown()
     node.destroy_node()
     peer.destroy_node()
@@ -92,9 +116,10 @@ def test_reordered_names_are_mapped_by_name(harness):
     node, send, commands, _ = harness[:4]
     assert send(0.0, [0.0, 0.0, 0.0], effort=[1.0, 2.0, 3.0])
     # Elbow first: the output is still in the controller's joint order.
-    assert send(0.002, [3.0, 1.0, 2.0], names=['elbow', 'waist', 'shoulder'],
+    assert send(0.002, [0.003, 0.001, 0.002], names=['elbow', 'waist', 'shoulder'],
                 effort=[3.0, 1.0, 2.0])
-    np.testing.assert_allclose(node._q, [1.0, 2.0, 3.0])
+    np.testing.assert_allclose(node._q, [0.001, 0.002, 0.003])
+    assert harness.states[-1].status == ControllerState.STATUS_RUNNING
 
 
 @pytest.mark.parametrize('names, positions', [
@@ -110,11 +135,18 @@ def test_bad_states_are_rejected_and_nothing_is_published(harness, names, positi
 
 
 def test_duplicate_stamp_is_answered_again_but_not_processed_twice(harness):
+    import time
+    from tde_fuzzy_controller.node import REPEAT_GUARD
     node, send, commands, _ = harness[:4]
     assert send(0.0, [0.0, 0.0, 0.0])
+    # A copy right after the answer is a queued duplicate: answering it would step a
+    # lockstep simulator twice. Not answered.
+    assert not send(0.0, [0.0, 0.0, 0.0], timeout=0.1)
+    # A re-send after a silence (the simulator's reaction to a lost answer) is answered.
+    time.sleep(REPEAT_GUARD)
     assert send(0.0, [0.0, 0.0, 0.0])
     assert node.steps == 1
-    assert commands[0] == commands[1]
+    assert len(commands) == 2 and commands[0] == commands[1]
 
 
 def test_faster_stream_is_decimated(harness):
@@ -277,3 +309,283 @@ def test_invalid_baseline_gain_is_rejected(harness):
                                              Parameter('pid.p', value=[1.0, -1.0, 1.0])])
     assert not result.successful
     assert 'pid.p[1]' in result.reason, result.reason
+
+
+# -- input supervision (issue 6): hold, FAULT, recovery, watchdog, reset ------------------------
+
+NAN = float('nan')
+HOLDING = [0.0, 20.0, 5.0]
+
+
+def _run(send, n, t0=0.0, effort=HOLDING, q=(0.0, 0.0, 0.0)):
+    """Send ``n`` valid samples from ``t0`` on; return the stamp of the next."""
+    for k in range(n):
+        assert send(t0 + 0.002 * k, q, effort=effort)
+    return t0 + 0.002 * n
+
+
+def test_invalid_samples_hold_then_fault_then_recover_seeded(harness):
+    node, send, commands, states = harness[:4]
+    t = _run(send, 3)
+    valid = commands[-1]
+    # hold_steps = 5: five invalid samples are answered with the last valid torque ...
+    for k in range(5):
+        assert send(t, [0.0, NAN, 0.0])
+        t += 0.002
+        assert commands[-1] == valid
+        assert states[-1].status == ControllerState.STATUS_FAULT
+        assert states[-1].status_reason.startswith(f'holding the last valid torque ({k + 1}/5)')
+    # ... the sixth enters FAULT: zero torque, the reason in the state.
+    assert send(t, [0.0, NAN, 0.0])
+    t += 0.002
+    assert commands[-1] == [0.0, 0.0, 0.0]
+    assert states[-1].status == ControllerState.STATUS_FAULT
+    assert 'non-finite position of shoulder' in states[-1].status_reason
+    # Three consistent samples end it; the third re-activates, seeded with the reported
+    # effort: the first torque after re-activation is the seed exactly.
+    assert send(t, [0.0, 0.0, 0.0], effort=[0.0, 18.0, 4.0])
+    assert send(t + 0.002, [0.0, 0.0, 0.0], effort=[0.0, 18.0, 4.0])
+    assert states[-1].status == ControllerState.STATUS_FAULT
+    assert commands[-1] == [0.0, 0.0, 0.0]
+    assert send(t + 0.004, [0.0, 0.0, 0.0], effort=[0.0, 18.0, 4.0])
+    assert states[-1].status == ControllerState.STATUS_RUNNING
+    np.testing.assert_allclose(commands[-1], [0.0, 18.0, 4.0], rtol=0, atol=1e-12)
+    assert node.activations == 2
+    assert node.rejected == 6
+
+
+@pytest.mark.parametrize('kwargs', [
+    {'positions': [0.5, 0.0, 0.0]},
+    {'positions': [0.0, 0.0, float('inf')]},
+    {'positions': [0.0, 0.0, 0.0], 'velocity': [0.0]},
+    {'positions': [0.0, 0.0, 0.0], 'effort': [1.0, 2.0]},
+    {'positions': [0.0, 0.0, 0.0, 0.0], 'names': JOINTS + ['waist']},
+    {'positions': [0.0, 0.0], 'names': ['waist', 'elbow']},
+    {'positions': [0.0, 0.0, 0.0], 't': -0.003},
+], ids=['jump', 'inf', 'velocity-length', 'effort-length', 'duplicate', 'missing',
+        'backwards'])
+def test_each_kind_of_invalid_sample_is_answered_with_the_held_torque(harness, kwargs):
+    node, send, commands, states = harness[:4]
+    t = _run(send, 2)
+    valid = commands[-1]
+    kwargs = dict(kwargs)
+    t_bad = t + kwargs.pop('t', 0.0)
+    assert send(t_bad, kwargs.pop('positions'), **kwargs)
+    assert commands[-1] == valid
+    assert states[-1].status == ControllerState.STATUS_FAULT
+    assert 'holding the last valid torque (1/5)' in states[-1].status_reason
+    assert node.rejected == 1
+
+
+def test_extra_joint_names_are_ignored(harness):
+    node, send, _, states = harness[:4]
+    assert send(0.0, [0.0, 0.0, 0.0, NAN], names=JOINTS + ['gripper'])
+    assert states[-1].status == ControllerState.STATUS_RUNNING
+    assert node.rejected == 0
+
+
+@pytest.mark.parametrize('harness', [{'fault_effort': 'hold', 'hold_steps': 0}],
+                         indirect=True)
+def test_fault_effort_hold_keeps_the_last_valid_torque(harness):
+    node, send, commands, states = harness[:4]
+    t = _run(send, 2)
+    valid = commands[-1]
+    assert send(t, [0.0, NAN, 0.0])     # hold_steps 0: FAULT at once
+    assert states[-1].status == ControllerState.STATUS_FAULT
+    assert 'last valid torque held' in states[-1].status_reason
+    assert commands[-1] == valid
+    # Re-activation without a reported effort: seeded with the last published torque, so
+    # the command does not jump at all.
+    for k in range(3):
+        assert send(t + 0.002 * (k + 1), [0.0, 0.0, 0.0])
+    assert states[-1].status == ControllerState.STATUS_RUNNING
+    np.testing.assert_allclose(commands[-1], valid, rtol=0, atol=1e-12)
+
+
+def test_reactivation_without_effort_starts_from_the_last_published_torque(harness):
+    node, send, commands, states = harness[:4]
+    t = _run(send, 2)
+    for k in range(6):
+        assert send(t + 0.002 * k, [0.0, NAN, 0.0])
+    last = commands[-1]
+    assert last == [0.0, 0.0, 0.0]
+    t += 0.012
+    for k in range(3):
+        assert send(t + 0.002 * k, [0.001, 0.0, 0.0])
+    assert states[-1].status == ControllerState.STATUS_RUNNING
+    # The documented bound: the jump is |seed - last published| = 0 here.
+    np.testing.assert_allclose(commands[-1], last, rtol=0, atol=1e-12)
+    # The reference restarted at rest from the current position.
+    np.testing.assert_allclose(states[-1].position_desired, [0.001, 0.0, 0.0])
+
+
+@pytest.mark.parametrize('harness', [{'state_timeout': 0.05}], indirect=True)
+def test_watchdog_publishes_the_safe_torque_at_a_modest_rate_then_recovers(harness):
+    node, send, commands, states, _, spin_until = harness
+    t = _run(send, 2)
+    before = len(commands)
+    start = time.monotonic()
+    spin_until(lambda: False, timeout=0.3)
+    elapsed = time.monotonic() - start
+    timer = commands[before:]
+    assert len(timer) >= 10, len(timer)                    # it does publish meanwhile ...
+    assert len(timer) <= elapsed / 0.01 + 2, len(timer)    # ... at 100 Hz at most
+    assert all(c == [0.0, 0.0, 0.0] for c in timer)
+    assert states[-1].status == ControllerState.STATUS_FAULT
+    assert 'no joint_states for' in states[-1].status_reason
+    # Fresh data: recovery after three consistent samples, then running again. (A long
+    # timeout from here on, so that a slow test machine cannot restart the recovery.)
+    assert node.set_parameters([Parameter('state_timeout', value=5.0)])[0].successful
+    t += 1.0
+    for k in range(3):
+        assert send(t + 0.002 * k, [0.0, 0.0, 0.0], effort=HOLDING)
+    assert states[-1].status == ControllerState.STATUS_RUNNING
+    np.testing.assert_allclose(commands[-1], HOLDING, rtol=0, atol=1e-12)
+
+
+def test_watchdog_is_quiet_before_the_first_state(harness):
+    node, _, commands, states, _, spin_until = harness
+    assert node.set_parameters([Parameter('state_timeout', value=0.02)])[0].successful
+    spin_until(lambda: False, timeout=0.2)
+    assert commands == []
+
+
+def _call_reset(harness):
+    from std_srvs.srv import Trigger
+    client = harness.peer.create_client(Trigger, '/tde_fuzzy_controller/reset')
+    assert client.wait_for_service(timeout_sec=5.0)
+    future = client.call_async(Trigger.Request())
+    assert harness.spin_until(future.done)
+    return future.result()
+
+
+@pytest.mark.parametrize('harness', [{'auto_recover': False}], indirect=True)
+def test_without_auto_recover_the_reset_service_rearms(harness):
+    node, send, commands, states = harness[:4]
+    t = _run(send, 2)
+    for k in range(6):
+        assert send(t + 0.002 * k, [0.0, NAN, 0.0])
+    t += 0.012
+    for k in range(10):
+        assert send(t + 0.002 * k, [0.0, 0.0, 0.0], effort=HOLDING)
+    assert states[-1].status == ControllerState.STATUS_FAULT
+    assert 'call ~/reset' in states[-1].status_reason
+    response = _call_reset(harness)
+    assert response.success
+    assert 'cleared' in response.message
+    assert send(t + 0.020, [0.0, 0.0, 0.0], effort=HOLDING)
+    assert states[-1].status == ControllerState.STATUS_RUNNING
+    assert node.activations == 2
+
+
+def test_reset_service_while_running_reactivates_at_the_next_sample(harness):
+    node, send, commands, states = harness[:4]
+    t = _run(send, 3)
+    response = _call_reset(harness)
+    assert response.success and 'running' in response.message
+    assert send(t, [0.002, 0.0, 0.0], effort=[0.0, 19.0, 5.0])
+    assert node.activations == 2
+    assert node._t0 == pytest.approx(t)
+    np.testing.assert_allclose(commands[-1], [0.0, 19.0, 5.0], rtol=0, atol=1e-12)
+
+
+def test_a_non_finite_torque_of_the_law_is_never_published(harness, monkeypatch):
+    node, send, commands, states = harness[:4]
+    t = _run(send, 2)
+    monkeypatch.setattr(node._tde, 'step', lambda *a: np.array([NAN, 1.0, 1.0]))
+    assert send(t, [0.0, 0.0, 0.0])
+    assert commands[-1] == [0.0, 0.0, 0.0]
+    assert states[-1].status == ControllerState.STATUS_FAULT
+    assert 'non-finite torque computed' in states[-1].status_reason
+
+
+def test_the_command_is_clipped_to_the_limits_as_the_last_step(harness, monkeypatch):
+    node, send, commands, _ = harness[:4]
+    t = _run(send, 2)
+    monkeypatch.setattr(node._tde, 'step', lambda *a: np.array([1e3, -1e3, 5.0]))
+    assert send(t, [0.0, 0.0, 0.0])
+    assert commands[-1] == [76.0, -76.0, 5.0]
+    # And to limits changed at run time.
+    assert node.set_parameters([Parameter('effort_limits', value=[10.0, 10.0, 1.0])])[0] \
+        .successful
+    assert send(t + 0.002, [0.0, 0.0, 0.0])
+    assert commands[-1] == [10.0, -10.0, 1.0]
+
+
+def test_supervision_parameters_change_at_run_time(harness):
+    node, send, commands, states = harness[:4]
+    t = _run(send, 2)
+    assert node.set_parameters([Parameter('hold_steps', value=0)])[0].successful
+    assert send(t, [0.0, NAN, 0.0])
+    assert states[-1].status == ControllerState.STATUS_FAULT
+    assert commands[-1] == [0.0, 0.0, 0.0]
+    assert 'FAULT, zero torque' in states[-1].status_reason
+
+
+@pytest.mark.parametrize('param, match', [
+    (Parameter('hold_steps', value=-1), 'hold_steps'),
+    (Parameter('recovery_samples', value=0), 'recovery_samples'),
+    (Parameter('state_timeout', value=0.0), 'state_timeout'),
+    (Parameter('max_joint_velocity', value=[6.0, -1.0, 6.0]), r'max_joint_velocity\[1\]'),
+    (Parameter('fault_effort', value='brake'), 'fault_effort'),
+    (Parameter('position_tolerance', value=float('nan')), 'position_tolerance'),
+], ids=['hold', 'recovery', 'timeout', 'vmax', 'fault-effort', 'tolerance'])
+def test_invalid_supervision_parameters_are_rejected(harness, param, match):
+    import re
+    node = harness.node
+    before = node._settings
+    result = node.set_parameters([param])[0]
+    assert not result.successful
+    assert re.search(match, result.reason), result.reason
+    assert node._settings is before
+
+
+# A `ros2 param set` of each of these must be refused with a reason: wrong types, lengths,
+# signs, NaN, broken fuzzy sets, an unknown law, unknown and read-only names.
+INVALID_SETS = [
+    Parameter('kp', value='fast'),                       # wrong type (string for doubles)
+    Parameter('law', value=3),                           # wrong type (int for a string)
+    Parameter('kd', value=[20.0, 20.0]),                 # wrong length
+    Parameter('m_bar', value=[0.789, -0.713, 0.357]),    # sign
+    Parameter('k', value=[10.0, float('nan'), 20.0]),    # NaN
+    Parameter('effort_limits', value=[76.0, float('inf'), 38.0]),
+    Parameter('gamma', value=[0.4, 0.0, 0.4]),           # outside (0, 1]
+    Parameter('law', value='sliding_mode'),              # unknown law
+    Parameter('fis.input.PS', value=[0.4, 0.2, 0.1]),    # unordered breakpoints
+    Parameter('fis.output.NB', value=[-1.0, -0.8]),      # too few points
+    Parameter('fis.rules', value=['Zero:Zero', 'PS:Huge']),
+    Parameter('fis.input_range', value=[1.0, -1.0]),
+    Parameter('control_rate', value=-500.0),
+    Parameter('state_timeout', value=float('nan')),
+    Parameter('hold_steps', value=2.5),
+    Parameter('joints', value=['a', 'b', 'c']),          # read-only
+]
+
+
+def test_invalid_parameter_sets_change_nothing_in_the_output(harness):
+    """Every refused set leaves the torques as in a run without any."""
+    from rclpy.parameter_client import AsyncParameterClient
+    node, send, commands, states, peer, spin_until = harness
+    client = AsyncParameterClient(peer, 'tde_fuzzy_controller')
+    assert client.wait_for_services(timeout_sec=5.0)
+    positions = [[1e-4 * k, -2e-4 * k, 3e-4 * k] for k in range(40)]
+
+    def run(t0, with_sets):
+        start = len(commands)
+        for k, q in enumerate(positions):
+            assert send(t0 + 0.002 * k, q, effort=HOLDING)
+            if with_sets and k < len(INVALID_SETS):
+                future = client.set_parameters([INVALID_SETS[k]])
+                assert spin_until(future.done)
+                result = future.result().results[0]
+                assert not result.successful, INVALID_SETS[k].name
+                assert result.reason, INVALID_SETS[k].name
+        return [list(c) for c in commands[start:]]
+    with_sets = run(1.0, True)
+    assert _call_reset(harness).success  # re-activate: reference and law start again
+    without = run(2.0, False)
+    assert node.rejected == 0
+    # Equal up to the rounding of the stamps' differences (t = 1.x s against 2.x s); a
+    # parameter that got through would change the torques by orders of magnitude more.
+    np.testing.assert_allclose(with_sets, without, rtol=1e-9, atol=1e-9)
+    assert states[-1].status == ControllerState.STATUS_RUNNING

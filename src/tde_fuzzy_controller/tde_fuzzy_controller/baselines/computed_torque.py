@@ -179,9 +179,10 @@ class ComputedTorqueController(ControllerOutputs):
         if setup.model is not current.model:
             self._retired.append(current)
 
-    def reset(self, q0: Sequence[float], tau0: Sequence[float] | None = None) -> None:
-        """Activate at rest at ``q0`` (rad); ``tau0`` is ignored (see the class)."""
-        self._signals.reset(q0)
+    def reset(self, q0: Sequence[float], tau0: Sequence[float] | None = None,
+              dq0: Sequence[float] | None = None, period: float = 0.0) -> None:
+        """Activate at ``q0`` (rad), moving at ``dq0`` if given; ``tau0`` is ignored."""
+        self._signals.reset(q0, dq0, period)
 
     def step(self, q: np.ndarray, dt: float, q_d: np.ndarray, dq_d: np.ndarray,
              ddq_d: np.ndarray) -> np.ndarray:

@@ -234,7 +234,8 @@ class PidEffortController(ControllerOutputs):
                              f'got {setup.config.n}')
         self._setup = setup
 
-    def reset(self, q0: Sequence[float], tau0: Sequence[float] | None = None) -> None:
+    def reset(self, q0: Sequence[float], tau0: Sequence[float] | None = None,
+              dq0: Sequence[float] | None = None, period: float = 0.0) -> None:
         """
         Activate at rest at ``q0`` (rad), seeding the integral term with ``tau0`` (N m).
 
@@ -244,10 +245,10 @@ class PidEffortController(ControllerOutputs):
         JTC itself starts the integral at zero (``tau0=None``) and the arm sags under
         gravity until it has wound up; the seed is our addition for a fair comparison with
         the seeded TDE laws. Choose ``i_clamp`` above the holding torque or the seed is
-        cut.
+        cut. ``dq0`` and ``period``: a moving start, as :meth:`MeasuredSignals.reset`.
         """
         setup = self._setup
-        self._signals.reset(q0)
+        self._signals.reset(q0, dq0, period)
         if tau0 is None:
             self._i_acc[:] = 0.0
         else:
