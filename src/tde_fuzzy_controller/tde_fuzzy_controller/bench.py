@@ -152,8 +152,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--lockstep-duration', type=float, default=20.0)
     parser.add_argument('--soak-duration', type=float, default=600.0)
     parser.add_argument('--rt-priority', type=int, default=0,
-                        help='also run the single-host real-time section with SCHED_FIFO at '
-                             'this priority (needs the privilege); 0: not')
+                        help='also run the machine and single-host real-time sections with '
+                             'SCHED_FIFO at this priority (needs the privilege); 0: not')
     parser.add_argument('--json', default=None, help='output file (default '
                         'results/bench/bench-<date-time>.json)')
     args = parser.parse_args(argv)
@@ -169,11 +169,15 @@ def main(argv: list[str] | None = None) -> int:
     print(f'machine: {platform.node()} {platform.machine()}, {os.cpu_count()} cores, Python '
           f'{platform.python_version()}')
     if 'machine' in sections:
-        m = machine_stalls(5.0)
-        out['machine_stalls'] = m
-        print(f'\n[machine] busy loop, 5 s: {m["gaps_over_0.5ms"]} gaps > 0.5 ms, '
-              f'{m["gaps_over_1ms"]} > 1 ms, {m["gaps_over_2ms"]} > 2 ms '
-              f'({m["gaps_over_2ms_per_s"]:.1f}/s), longest {m["max_gap_ms"]:.1f} ms')
+        for key, prio in (('machine_stalls', 0), ('machine_stalls_fifo', args.rt_priority)):
+            if key.endswith('fifo') and prio <= 0:
+                continue
+            m = machine_stalls(5.0, prio)
+            out[key] = m
+            print(f'\n[machine] busy loop, 5 s{f", SCHED_FIFO {prio}" if prio else ""}: '
+                  f'{m["gaps_over_0.5ms"]} gaps > 0.5 ms, {m["gaps_over_1ms"]} > 1 ms, '
+                  f'{m["gaps_over_2ms"]} > 2 ms ({m["gaps_over_2ms_per_s"]:.1f}/s), longest '
+                  f'{m["max_gap_ms"]:.1f} ms')
     if 'realtime' in sections:
         r = measure_realtime(args.realtime_duration, args.law)
         out['realtime'] = r

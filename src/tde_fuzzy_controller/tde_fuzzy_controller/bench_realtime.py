@@ -162,12 +162,12 @@ def measure_realtime(duration: float = 60.0, law: str = 'tde_fuzzy', *,
     memory = {}
     for name, samples in rss.items():
         t_s, kib = np.array(samples, dtype=float).T
-        first = kib[t_s <= t_s[0] + 60.0].mean()   # first minute against the last
-        last = kib[t_s >= t_s[-1] - 60.0].mean()
+        early = kib[t_s <= t_s[0] + 60.0].mean()   # first minute against the last
+        late_kib = kib[t_s >= t_s[-1] - 60.0].mean()
         memory[name] = {'start_kib': float(kib[0]), 'end_kib': float(kib[-1]),
-                        'max_kib': float(kib.max()), 'first_minute_mean_kib': float(first),
-                        'last_minute_mean_kib': float(last),
-                        'growth_kib_per_hour': float((last - first) / max(
+                        'max_kib': float(kib.max()), 'first_minute_mean_kib': float(early),
+                        'last_minute_mean_kib': float(late_kib),
+                        'growth_kib_per_hour': float((late_kib - early) / max(
                             (t_s[-1] - t_s[0] - 60.0) / 3600.0, 1e-9)) if t_s[-1] > 120.0
                         else float('nan')}
     return {
@@ -188,7 +188,7 @@ def measure_realtime(duration: float = 60.0, law: str = 'tde_fuzzy', *,
     }
 
 
-def machine_stalls(duration: float = 5.0) -> dict:
+def machine_stalls(duration: float = 5.0, rt_priority: int = 0) -> dict:
     """
     Return how often this machine stops a busy loop: the floor under any real-time figure.
 
@@ -196,7 +196,16 @@ def machine_stalls(duration: float = 5.0) -> dict:
     of a millisecond or more is time the process was not running (other processes, the
     kernel, or the hypervisor taking the virtual CPU away). A 500 Hz loop cannot answer in
     time across a gap longer than its period, whatever its priority or code.
+    ``rt_priority`` > 0 runs the loop under SCHED_FIFO at that priority (needs the
+    privilege).
     """
+    if rt_priority > 0:
+        previous = os.sched_getscheduler(0), os.sched_getparam(0)
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(rt_priority))
+        try:
+            return machine_stalls(duration)
+        finally:
+            os.sched_setscheduler(0, previous[0], previous[1])
     gaps = []
     last = time.monotonic()
     end = last + duration
