@@ -164,7 +164,14 @@ def test_faster_stream_is_decimated(harness):
     (Parameter('effort_limits', value=[1.0, float('nan'), 1.0]), 'finite'),
     (Parameter('control_rate', value=0.0), 'control_rate'),
     (Parameter('initial_effort', value='gravity'), 'initial_effort'),
-], ids=['kp-length', 'mbar-negative', 'law', 'limits-nan', 'rate', 'initial-effort'])
+    (Parameter('hold_steps', value=-1), 'hold_steps'),
+    (Parameter('recovery_samples', value=0), 'recovery_samples'),
+    (Parameter('state_timeout', value=0.0), 'state_timeout'),
+    (Parameter('max_joint_velocity', value=[6.0, -1.0, 6.0]), r'max_joint_velocity\[1\]'),
+    (Parameter('fault_effort', value='brake'), 'fault_effort'),
+    (Parameter('position_tolerance', value=float('nan')), 'position_tolerance'),
+], ids=['kp-length', 'mbar-negative', 'law', 'limits-nan', 'rate', 'initial-effort', 'hold',
+        'recovery', 'timeout', 'vmax', 'fault-effort', 'tolerance'])
 def test_invalid_parameters_are_rejected_with_a_reason(harness, param, match):
     import re
     node = harness.node
@@ -520,24 +527,6 @@ def test_supervision_parameters_change_at_run_time(harness):
     assert states[-1].status == ControllerState.STATUS_FAULT
     assert commands[-1] == [0.0, 0.0, 0.0]
     assert 'FAULT, zero torque' in states[-1].status_reason
-
-
-@pytest.mark.parametrize('param, match', [
-    (Parameter('hold_steps', value=-1), 'hold_steps'),
-    (Parameter('recovery_samples', value=0), 'recovery_samples'),
-    (Parameter('state_timeout', value=0.0), 'state_timeout'),
-    (Parameter('max_joint_velocity', value=[6.0, -1.0, 6.0]), r'max_joint_velocity\[1\]'),
-    (Parameter('fault_effort', value='brake'), 'fault_effort'),
-    (Parameter('position_tolerance', value=float('nan')), 'position_tolerance'),
-], ids=['hold', 'recovery', 'timeout', 'vmax', 'fault-effort', 'tolerance'])
-def test_invalid_supervision_parameters_are_rejected(harness, param, match):
-    import re
-    node = harness.node
-    before = node._settings
-    result = node.set_parameters([param])[0]
-    assert not result.successful
-    assert re.search(match, result.reason), result.reason
-    assert node._settings is before
 
 
 # A `ros2 param set` of each of these must be refused with a reason: wrong types, lengths,
