@@ -107,10 +107,15 @@ class TdeFuzzyControllerNode(Node):
         self._reset_srv = self.create_service(Trigger, '~/reset', self._on_reset)
 
         # The control path: its own node, executor and thread.
-        self._control = rclpy.create_node(f'{self.get_name()}_control',
-                                          namespace=self.get_namespace(),
+        # A node-name remap of the process (`ros2 run ... -r __node:=x`, or a launch file's
+        # `name=`) applies to every node in it; this local one, which rcl applies first,
+        # keeps the companion's own name (x_control) instead of a second node named x.
+        control_name = f'{self.get_name()}_control'
+        self._control = rclpy.create_node(control_name, namespace=self.get_namespace(),
                                           context=self.context,
-                                          start_parameter_services=False)
+                                          start_parameter_services=False,
+                                          cli_args=['--ros-args', '-r',
+                                                    f'__node:={control_name}'])
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self._cmd_pub = self._control.create_publisher(
             Float64MultiArray, 'effort_controller/commands', qos)

@@ -578,3 +578,21 @@ def test_invalid_parameter_sets_change_nothing_in_the_output(harness):
     # parameter that got through would change the torques by orders of magnitude more.
     np.testing.assert_allclose(with_sets, without, rtol=1e-9, atol=1e-9)
     assert states[-1].status == ControllerState.STATUS_RUNNING
+
+
+def test_a_node_name_remap_renames_both_nodes_without_a_clash():
+    """`-r __node:=arm` (or a launch file's name=) must not give two nodes named arm."""
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    context = rclpy.Context()
+    with domain_coordinator.domain_id() as domain:
+        rclpy.init(context=context, domain_id=domain,
+                   args=['controller', '--ros-args', '-r', '__node:=arm'])
+        node = TdeFuzzyControllerNode(context=context)
+        try:
+            assert node.get_name() == 'arm'
+            assert node._control.get_name() == 'arm_control'
+            assert node._state_pub.topic_name == '/arm/state'
+            assert node.has_parameter('law') and not node._control.has_parameter('law')
+        finally:
+            node.destroy_node()
+            rclpy.shutdown(context=context)
