@@ -31,10 +31,11 @@ at the next valid sample). Before the first valid sample nothing is commanded.
 Re-activation is the first activation again: the law is reset with tau(t-L) seeded from the
 JointState effort (``initial_effort: joint_state``, if present and finite; else the last
 published torque; ``initial_effort: zero``: zero), and the reference restarts at rest from
-the current position. Bound: for the TDE laws the first torque after it equals the seed
-(e = de = 0, ddq(t-L) = 0, s = 0), so the only jump of the command is |seed - last published
-torque|; pid starts from the seed too (within its i_clamp), ctc from its model's holding
-torque.
+the current position; the history starts at the reported velocity (at rest if none). Bound:
+for the TDE laws the first torque after it equals the seed for an arm at rest (e = de = 0,
+ddq(t-L) = 0, s = 0) and seed - Mbar KD dq0 for one moving at dq0, so the command jumps by
+at most |seed - last published torque| + Mbar KD |dq0|; pid starts from the seed too
+(within its i_clamp), ctc from its model's holding torque.
 
 Output: every published torque is finite and within ``effort_limits``: the command is clipped
 into the message as the last operation before publishing, and a non-finite torque of the
@@ -290,9 +291,7 @@ class TdeFuzzyControllerNode(Node):
         # The last operation before publishing: clip to the limits, into the message.
         np.clip(effort, settings.setup.neg_limits, settings.setup.limits, out=self._cmd_view)
         compute_time = time.perf_counter() - wall  # input check to command ready, no DDS
-        self._cmd_pub.publish(self._cmd)
-        self._last_cmd = self._cmd
-        self._last_cmd_wall = wall
+        self._send(self._cmd, wall)
         self.steps += 1
         self._publish_state(stamp, dt, ControllerState.STATUS_RUNNING, '', compute_time,
                             settings.config.law, self._cmd)
@@ -302,22 +301,16 @@ class TdeFuzzyControllerNode(Node):
         tau0 = None
         source = 'zero'
         if settings.initial_effort == 'joint_state':
-            if len(msg.effort):   # the supervisor checked: one per name, or none
-                effort = np.take(msg.effort, self._sup.index)
-                if np.isfinite(effort).all():
-                    tau0 = np.clip(effort, settings.setup.neg_limits, settings.setup.limits)
-                    source = 'joint_states effort'
+            effort = self._reported(msg.effort)
+            if effort is not None:
+                tau0 = np.clip(effort, settings.setup.neg_limits, settings.setup.limits)
+                source = 'joint_states effort'
             if tau0 is None and self._last_cmd is not None:
                 tau0 = np.array(self._last_cmd.data)
                 source = 'the last published torque'
         # The reported velocity, if any, starts the history moving (a re-activation of a
         # moving arm must not see a phantom acceleration); none: the arm is taken at rest.
-        dq0 = None
-        if len(msg.velocity):   # the supervisor checked: one per name, or none
-            velocity = np.take(msg.velocity, self._sup.index)
-            if np.isfinite(velocity).all():
-                dq0 = velocity
-        self._core.reset(self._q, tau0, dq0, settings.period)
+        self._core.reset(self._q, tau0, self._reported(msg.velocity), settings.period)
         self._profile = QuinticProfile(settings.config.trajectory, self._q)
         self._t0 = t
         self._switched = False
@@ -326,6 +319,19 @@ class TdeFuzzyControllerNode(Node):
         self.get_logger().info(
             f'{what} at t={t:.3f} s, q0={np.round(np.degrees(self._q), 4).tolist()} deg, '
             f'tau(t-L) seeded from {source}', throttle_duration_sec=1.0)
+
+    def _send(self, cmd: Float64MultiArray, when: float) -> None:
+        """Publish ``cmd``; remember it and when (perf_counter) for the repeat guard."""
+        self._cmd_pub.publish(cmd)
+        self._last_cmd = cmd
+        self._last_cmd_wall = when
+
+    def _reported(self, values) -> np.ndarray | None:
+        """Return a JointState array (effort, velocity) of our joints; None if absent/NaN."""
+        if not len(values):   # the supervisor checked: one per name, or none
+            return None
+        out = np.take(values, self._sup.index)
+        return out if np.isfinite(out).all() else None
 
     def _safe_cmd(self, settings: Settings) -> Float64MultiArray:
         """Return the command of FAULT: zeros, or the last valid torque (held)."""
@@ -342,8 +348,7 @@ class TdeFuzzyControllerNode(Node):
             # re-sends a restarting controller finds waiting: a second answer to it would
             # step the simulator twice and delay every later command by one period.
             if self._last_cmd is not None and wall - self._last_cmd_wall >= REPEAT_GUARD:
-                self._cmd_pub.publish(self._last_cmd)
-                self._last_cmd_wall = wall
+                self._send(self._last_cmd, wall)
             return
         if verdict == Verdict.SKIP:
             return  # decimate a faster stream to the control rate
@@ -362,9 +367,7 @@ class TdeFuzzyControllerNode(Node):
             cmd = self._safe_cmd(settings)
             logger.error(sup.reason, throttle_duration_sec=1.0)
         compute_time = time.perf_counter() - wall
-        self._cmd_pub.publish(cmd)
-        self._last_cmd = cmd
-        self._last_cmd_wall = time.perf_counter()
+        self._send(cmd, time.perf_counter())
         self._publish_state(msg.header.stamp, sup.since_valid,
                             ControllerState.STATUS_FAULT, sup.reason, compute_time, law, cmd)
 
@@ -374,9 +377,7 @@ class TdeFuzzyControllerNode(Node):
         sup.fail('non-finite torque computed', settings.supervision)
         cmd = self._safe_cmd(settings)
         self.get_logger().error(sup.reason, throttle_duration_sec=1.0)
-        self._cmd_pub.publish(cmd)
-        self._last_cmd = cmd
-        self._last_cmd_wall = time.perf_counter()
+        self._send(cmd, time.perf_counter())
         self._publish_state(self._stamp, sup.dt, ControllerState.STATUS_FAULT, sup.reason,
                             time.perf_counter() - wall, settings.config.law, cmd)
 
@@ -387,9 +388,7 @@ class TdeFuzzyControllerNode(Node):
         if not sup.watchdog(time.perf_counter(), settings.supervision):
             return
         cmd = self._safe_cmd(settings)
-        self._cmd_pub.publish(cmd)
-        self._last_cmd = cmd
-        self._last_cmd_wall = time.perf_counter()
+        self._send(cmd, time.perf_counter())
         self.get_logger().error(sup.reason, throttle_duration_sec=1.0)
         self._publish_state(self._stamp, 0.0, ControllerState.STATUS_FAULT, sup.reason, 0.0,
                             settings.config.law, cmd)

@@ -217,14 +217,7 @@ class Supervisor:
                             bad = i
                         i += 1
                     if bad < 0:
-                        self.q[:] = scratch
-                        self._qv = scratch
-                        self._scratch = qv
-                        self._t_valid = t
-                        self._t_prev = t
-                        self.wall_valid = now
-                        self.invalid = 0
-                        self.dt = dt
+                        self._accept(t, now, dt)
                         return Verdict.STEP
                     reason = self._position_reason(bad, qv, dt, config)
             return self._reject_running(reason, t, config)
@@ -348,8 +341,8 @@ class Supervisor:
         return (f'{self.joints[i]} moved {abs(x - ref[i]):.4g} rad in {dt:.4g} s, more than '
                 f'max_joint_velocity * dt + 2 position_tolerance = {bound:.4g} rad')
 
-    def _activate(self, t: float, now: float, period: float) -> int:
-        """Take the scratch sample as the first of a new activation."""
+    def _accept(self, t: float, now: float, dt: float) -> None:
+        """Take the scratch sample as the last valid one (q, its stamp, its interval)."""
         scratch = self._scratch
         self.q[:] = scratch
         self._scratch = self._qv
@@ -357,8 +350,12 @@ class Supervisor:
         self._t_valid = t
         self._t_prev = t
         self.wall_valid = now
-        self.dt = period
         self.invalid = 0
+        self.dt = dt
+
+    def _activate(self, t: float, now: float, period: float) -> int:
+        """Take the scratch sample as the first of a new activation."""
+        self._accept(t, now, period)
         self._candidates = 0
         self._force = False
         self.mode = RUNNING
