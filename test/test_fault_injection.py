@@ -28,22 +28,22 @@ LAW = 'tde_fuzzy'
 _CONTROLLER = {'trajectory.targets_deg': [30.0]}
 
 
+# The events run while the simulator is paused before its state stamped ONSET (pause_at):
+# each takes effect at that step exactly, so every run is the same.
+
 def _call_reset(loop):
     from tde_msgs.srv import ResetSimulation
-    client = loop.node.create_client(ResetSimulation, '/puma_sim/reset')
-    assert client.wait_for_service(timeout_sec=5.0)
-    client.call_async(ResetSimulation.Request(initial_positions=[0.0, 0.0, 0.0]))
+    result = loop.call(ResetSimulation, '/puma_sim/reset',
+                       ResetSimulation.Request(initial_positions=[0.0, 0.0, 0.0]))
+    assert result.success, result.message
 
 
 def _set_payload(loop):
-    from rcl_interfaces.msg import Parameter as ParameterMsg
-    from rcl_interfaces.msg import ParameterType, ParameterValue
+    from rclpy.parameter import Parameter
     from rcl_interfaces.srv import SetParameters
-    client = loop.node.create_client(SetParameters, '/puma_sim/set_parameters')
-    assert client.wait_for_service(timeout_sec=5.0)
-    value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=3.0)
-    client.call_async(SetParameters.Request(
-        parameters=[ParameterMsg(name='payload_mass', value=value)]))
+    result = loop.call(SetParameters, '/puma_sim/set_parameters', SetParameters.Request(
+        parameters=[Parameter('payload_mass', value=3.0).to_parameter_msg()]))
+    assert result.results[0].successful, result.results[0].reason
 
 
 def _restart_controller(loop):
@@ -131,6 +131,26 @@ def test_fault_is_survived_with_safe_torques(fault_runs, controller_params, name
         assert run.fault_stamps.size == 0, name
 
 
+@pytest.mark.parametrize('name', ['drop_10_percent', 'controller_restart', 'simulator_reset',
+                                  'payload_0_to_3kg'])
+def test_fault_runs_are_deterministic(fault_runs, name):
+    """A second run of the scenario gives the same torques and errors, to the bit."""
+    from tde_fuzzy_controller.closed_loop import run_closed_loop
+    first = fault_runs(name)
+    spec = SCENARIOS[name]
+    again = run_closed_loop(LAW, DURATION, sim_params=spec.get('sim'),
+                            controller_params=_CONTROLLER, relay_params=spec.get('relay'),
+                            events=spec.get('events', ()), wall_timeout=300.0)
+    n = min(len(first.t), len(again.t))  # the last step or two may be cut at the end
+    assert n >= 0.9 * DURATION * 500  # RUNNING steps (a restart or a FAULT has fewer)
+    np.testing.assert_array_equal(again.t[:n], first.t[:n])
+    np.testing.assert_array_equal(again.effort[:n], first.effort[:n])
+    np.testing.assert_array_equal(again.true_error[:n - 2], first.true_error[:n - 2])
+    np.testing.assert_array_equal(again.fault_stamps, first.fault_stamps)
+    m = min(len(first.applied_effort), len(again.applied_effort))
+    np.testing.assert_array_equal(again.applied_effort[:m], first.applied_effort[:m])
+
+
 def _record(name, peak, recovery, faults, band):
     path = os.path.join('results', 'fault_injection.json')
     os.makedirs('results', exist_ok=True)
@@ -144,3 +164,10 @@ def _record(name, peak, recovery, faults, band):
     with open(path, 'w') as f:
         json.dump(data, f, indent=2, sort_keys=True)
     assert math.isfinite(peak)
+
+
+def test_events_need_lockstep():
+    from tde_fuzzy_controller.closed_loop import run_closed_loop
+    with pytest.raises(ValueError, match='lockstep'):
+        run_closed_loop(LAW, 1.0, sim_params={'mode': 'realtime'},
+                        events=[(0.5, _restart_controller)])

@@ -29,3 +29,4 @@ puma_sim:
     autostart: true                # false: wait for a call of /puma_sim/start
     executor: events               # events (measured fastest) | single_threaded
     timing_period: 1.0             # s, realtime: period of the /puma_sim/timing report
+    pause_at: 0.0                  # s, lockstep: pause before this stamp until ~/resume; 0: never

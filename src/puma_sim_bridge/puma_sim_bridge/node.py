@@ -30,6 +30,16 @@ simulated time goes on (it never runs backwards, so stamps and /clock stay monot
 lockstep the reset takes effect at the next step boundary, when the command answering the
 current state arrives (or at the re-send timeout), so that every command still answers the
 state it was computed from.
+
+Pause (lockstep only): the simulator stops at a step boundary, with state k computed but not
+yet published, until ``~/resume`` is called; simulated time stands still meanwhile, and
+/puma_sim/paused (std_msgs/Bool, transient local) says so. ``pause_at`` (settable while
+running) pauses before the first state stamped at or after that time, exactly, which makes a
+test's or an experiment's intervention (a payload change, a reset, a controller restart)
+deterministic; ``~/pause`` pauses at the next boundary, for interactive use. While paused, a
+payload change takes effect at the held state's step, a reset replaces the held state (same
+stamp), commands are ignored (they answer nothing) and nothing is re-sent. A pause longer
+than the controller's ``state_timeout`` trips its watchdog (it recovers on resume).
 """
 
 from __future__ import annotations
@@ -46,7 +56,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Bool, Float64MultiArray
 from std_srvs.srv import Trigger
 from tde_msgs.msg import GroundTruth, RealtimeTiming
 from tde_msgs.srv import ResetSimulation
@@ -57,7 +67,7 @@ from .spin import EXECUTORS, run_node
 __all__ = ['PumaSimNode', 'main']
 
 _MODES = ('lockstep', 'realtime')
-_RUNTIME = ('payload_mass',)  # parameters ros2 param set can change while running
+_RUNTIME = ('payload_mass', 'pause_at')  # parameters ros2 param set can change while running
 _ROBOT_DESCRIPTIONS = {
     'substep': 'Physics step, s; must divide the control period.',
     'gravity': 'Gravitational acceleration, m/s^2.',
@@ -90,6 +100,9 @@ _NODE_PARAMETERS = {
                            'single_threaded.'),
     'timing_period': (1.0, 'realtime: wall time between ~/timing messages, s (latency, late '
                            'commands, publish intervals).'),
+    'pause_at': (0.0, 'lockstep: pause before publishing the first state stamped at or after '
+                      'this simulated time, s, until ~/resume; 0: never. May be set while '
+                      'running (not to a time already past).'),
 }
 
 
@@ -152,8 +165,10 @@ class PumaSimNode(Node):
                                    ParameterDescriptor(description=_ROBOT_DESCRIPTIONS[f.name],
                                                        read_only=f.name not in _RUNTIME))
         for name, (default, description) in _NODE_PARAMETERS.items():
-            self.declare_parameter(name, default,
-                                   ParameterDescriptor(description=description, read_only=True))
+            # pause_at: dynamic typing, so that ``pause_at 3`` works (_pause_target checks).
+            self.declare_parameter(name, default, ParameterDescriptor(
+                description=description, read_only=name not in _RUNTIME,
+                dynamic_typing=name == 'pause_at'))
         values = {}
         for f in dataclasses.fields(RobotParams):
             v = self.get_parameter(f.name).value
@@ -183,6 +198,11 @@ class PumaSimNode(Node):
             raise ValueError(f'timing_period = {self._timing_period}: must be > 0 s')
         self._resend_timeout = float(p['lockstep_resend_timeout'])
         self._hold_at_start = bool(p['hold_at_start'])
+        self._pause_ns = self._pause_target(p['pause_at'], -1)  # None: no pause set
+        self._pause_requested = False   # ~/pause: at the next step boundary
+        self._paused = False
+        self.pauses = 0
+        self.ignored = 0                # commands that came while paused
 
         self._model = PumaModel(params)
         self._names = list(self._model.joint_names)
@@ -218,6 +238,11 @@ class PumaSimNode(Node):
         if p['autostart']:
             self._started.set()
         self.create_service(Trigger, '~/start', self._on_start)
+        self.create_service(Trigger, '~/pause', self._on_pause)
+        self.create_service(Trigger, '~/resume', self._on_resume)
+        self._paused_pub = self.create_publisher(
+            Bool, '~/paused', QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        self._paused_pub.publish(Bool(data=False))
         self._js = JointState()
         self._js.name = self._names
         self._gt = GroundTruth()
@@ -254,9 +279,42 @@ class PumaSimNode(Node):
             self._k += 1
             self.steps += 1
 
+    def _stamp_ns(self) -> int:
+        """Return the stamp of the current step k, ns of simulated time."""
+        return self._k * round(self._period * 1e9)
+
     def _sim_time(self) -> tuple[int, int]:
-        ns = self._k * round(self._period * 1e9)
+        ns = self._stamp_ns()
         return ns // 1_000_000_000, ns % 1_000_000_000
+
+    def _pause_target(self, value, now_ns: int) -> int | None:
+        """Return ``pause_at`` in ns (None: never); ValueError unless it is usable now."""
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+                not math.isfinite(value) or value < 0.0:
+            raise ValueError(f'pause_at = {value!r}: expected a time >= 0 s (0: never)')
+        if value == 0.0:
+            return None
+        if self._mode != 'lockstep':
+            raise ValueError('pause_at: lockstep mode only (real time follows the wall clock)')
+        ns = round(value * 1e9)
+        if ns <= now_ns:
+            raise ValueError(f'pause_at = {value} s is not ahead of the simulated time '
+                             f'{now_ns * 1e-9:.6f} s')
+        return ns
+
+    def _publish_or_pause(self) -> None:
+        """Publish the current state, unless a pause is due at it; the caller holds the lock."""
+        if not (self._pause_requested or
+                (self._pause_ns is not None and self._stamp_ns() >= self._pause_ns)):
+            self._publish()
+            return
+        self._pause_requested = False
+        self._pause_ns = None  # one pause per setting of pause_at
+        self._paused = True
+        self.pauses += 1
+        self._paused_pub.publish(Bool(data=True))
+        self.get_logger().info(f'paused at t = {self._stamp_ns() * 1e-9:.6f} s (step '
+                               f'{self._k}); call ~/resume to go on')
 
     def _publish(self) -> None:
         """Publish joint state, clock and ground truth of the current step."""
@@ -336,6 +394,12 @@ class PumaSimNode(Node):
         with self._lock:
             if not self._running:
                 return
+            if self._paused:
+                # The held state has not gone out: this command answers none of ours.
+                self.ignored += 1
+                self.get_logger().warn(f'command while paused: ignored ({self.ignored} so '
+                                       'far)', throttle_duration_sec=1.0)
+                return
             if self._pending_reset is not None:
                 # This command answers the state before the reset: the reset replaces the
                 # step, and the next command answers the reset state.
@@ -343,22 +407,24 @@ class PumaSimNode(Node):
             else:
                 self._tau = tau
                 self._advance(tau)
-            self._publish()
+            self._publish_or_pause()
 
     def _lockstep_watch(self) -> None:
         with self._lock:
+            if self._paused:
+                return  # nothing is out, nothing to re-send
             if self._published_k < 0:
                 # Publish the first state once started, somebody listens and somebody
                 # commands.
                 if self._started.is_set() and self._js_pub.get_subscription_count() > 0 and \
                         self._cmd_sub.get_publisher_count() > 0:
-                    self._publish()
+                    self._publish_or_pause()
                     self._last_cmd_wall = time.monotonic()
                 return
             if time.monotonic() - self._last_cmd_wall > self._resend_timeout:
                 if self._pending_reset is not None:  # nobody answers: reset now
                     self._apply_reset(*self._pending_reset, consume_step=True)
-                    self._publish()
+                    self._publish_or_pause()
                     self._last_cmd_wall = time.monotonic()
                     return
                 self.resends += 1
@@ -372,6 +438,36 @@ class PumaSimNode(Node):
         response.success = not self._started.is_set()
         response.message = 'started' if response.success else 'already running'
         self._started.set()
+        return response
+
+    def _on_pause(self, request, response):
+        with self._lock:
+            if self._mode != 'lockstep':
+                response.success = False
+                response.message = 'pause: lockstep mode only (real time follows the wall clock)'
+            elif self._paused or self._pause_requested:
+                response.success = False
+                response.message = 'already paused' if self._paused else \
+                    'already pausing at the next step'
+            else:
+                self._pause_requested = True
+                response.success = True
+                response.message = 'pausing at the next step boundary'
+        return response
+
+    def _on_resume(self, request, response):
+        with self._lock:
+            if not self._paused:
+                response.success = False
+                response.message = 'not paused'
+                return response
+            self._paused = False
+            self._paused_pub.publish(Bool(data=False))
+            self._publish()
+            self._last_cmd_wall = time.monotonic()
+            response.success = True
+            response.message = f'resumed at t = {self._stamp_ns() * 1e-9:.6f} s'
+        self.get_logger().info(response.message)
         return response
 
     def _realtime_loop(self) -> None:
@@ -428,6 +524,14 @@ class PumaSimNode(Node):
 
     def _on_set_parameters(self, params) -> SetParametersResult:
         for p in params:
+            if p.name == 'pause_at':
+                with self._lock:
+                    try:
+                        target = self._pause_target(p.value, self._stamp_ns())
+                    except ValueError as e:
+                        return SetParametersResult(successful=False, reason=str(e))
+                    self._pause_ns = target
+                continue
             if p.name != 'payload_mass':
                 continue  # read-only ones never get here once declared
             try:
@@ -462,13 +566,13 @@ class PumaSimNode(Node):
             response.message = 'payload_mass must be finite, 0..10 kg (negative keeps it)'
             return response
         with self._lock:
-            if self._mode == 'lockstep' and self._published_k >= 0:
+            if self._mode == 'lockstep' and self._published_k >= 0 and not self._paused:
                 self._pending_reset = (q0, payload)
                 when = 'at the next step'
             else:
                 self._apply_reset(q0, payload, consume_step=False)
                 self._last_cmd_wall = -math.inf  # the brake holds until a new command
-                when = 'now'
+                when = 'now (the held state, on resume)' if self._paused else 'now'
         mass = self._model.payload_mass if payload is None else payload
         response.success = True
         response.message = f'reset to {list(q0)} rad, payload {mass} kg, {when}'
@@ -482,7 +586,8 @@ class PumaSimNode(Node):
             self._thread.join(timeout=1.0)
         self.get_logger().info(
             f'stopped after {self.steps} steps: {self.rejected} commands rejected, '
-            f'{self.timeouts} timeouts, {self.resends} lockstep resends')
+            f'{self.timeouts} timeouts, {self.resends} lockstep resends, {self.pauses} '
+            f'pauses ({self.ignored} commands ignored while paused)')
         self._model.close()
         return super().destroy_node()
 

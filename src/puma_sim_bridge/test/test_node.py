@@ -267,3 +267,106 @@ def test_pushing_into_a_joint_limit_for_seconds_stays_finite_and_inside(harness)
     at_stop = np.isclose(truth.position, upper, atol=1e-6)
     assert at_stop.any()
     assert np.all(np.abs(np.array(truth.velocity)[at_stop]) < 1e-6)
+
+
+def _trigger(harness, name):
+    from std_srvs.srv import Trigger
+    client = harness.node.create_client(Trigger, f'/puma_sim/{name}')
+    assert client.wait_for_service(timeout_sec=5.0)
+    future = client.call_async(Trigger.Request())
+    assert harness.spin_until(future.done)
+    return future.result()
+
+
+def _paused_flags(harness):
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+    from std_msgs.msg import Bool
+    flags = []
+    harness.node.create_subscription(
+        Bool, '/puma_sim/paused', lambda m: flags.append(m.data),
+        QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    assert harness.spin_until(lambda: flags == [False])  # latched: not paused
+    return flags
+
+
+@pytest.mark.parametrize('harness', [{'pause_at': 0.006}], indirect=True)
+def test_pause_at_holds_that_state_until_resume_and_ignores_commands(harness):
+    flags = _paused_flags(harness)
+    assert harness.spin_until(lambda: len(harness.states) >= 1)
+    hold = list(harness.states[0].effort)
+    assert harness.command(hold) and harness.command(hold)     # states at 2 and 4 ms
+    assert not harness.command(hold)                           # 6 ms is held back
+    assert harness.spin_until(lambda: flags[-1] is True)
+    assert [_stamp(m) for m in harness.states] == pytest.approx([0.0, 0.002, 0.004])
+    assert harness.node.pauses == 1
+    # Commands answer nothing while paused, and nothing is re-sent (simulated time stands).
+    for _ in range(3):
+        assert not harness.command([50.0, 50.0, 20.0])
+    assert harness.node.ignored == 3 and harness.node._k == 3
+    result = _trigger(harness, 'resume')
+    assert result.success and '0.006' in result.message
+    assert harness.spin_until(lambda: len(harness.states) == 4 and flags[-1] is False)
+    assert _stamp(harness.states[-1]) == pytest.approx(0.006, abs=1e-12)
+    # The state after the pause is the one the last valid command stepped to: bit-identical
+    # to a run without the pause, and stepping goes on.
+    assert harness.command(hold)
+    assert _stamp(harness.states[-1]) == pytest.approx(0.008, abs=1e-12)
+    assert not _trigger(harness, 'resume').success               # not paused any more
+
+
+@pytest.mark.parametrize('harness', [{'pause_at': 0.004}], indirect=True)
+def test_reset_and_payload_change_while_paused_take_effect_at_the_held_step(harness):
+    flags = _paused_flags(harness)
+    assert harness.spin_until(lambda: len(harness.states) >= 1)
+    hold = list(harness.states[0].effort)
+    assert harness.command(hold) and not harness.command(hold)
+    assert harness.spin_until(lambda: flags[-1] is True)
+    assert harness.node.set_parameters([Parameter('payload_mass', value=0.5)])[0].successful
+    assert harness.reset.wait_for_service(timeout_sec=5.0)
+    result = _call(harness, ResetSimulation.Request(initial_positions=[0.1, 0.2, -0.3]))
+    assert result.success and 'held state' in result.message
+    assert _trigger(harness, 'resume').success
+    assert harness.spin_until(lambda: len(harness.states) == 3)
+    js = harness.states[-1]
+    # The reset replaced the held state: same stamp, new pose, at rest, braked.
+    assert _stamp(js) == pytest.approx(0.004, abs=1e-12)
+    np.testing.assert_allclose(js.position, [0.1, 0.2, -0.3], atol=1e-5)
+    np.testing.assert_allclose(js.velocity, 0.0)
+    np.testing.assert_allclose(js.effort, harness.node._model.bias_torque(), atol=1e-12)
+    assert harness.spin_until(lambda: harness.truths[-1].payload_mass == 0.5)
+
+
+def test_pause_service_pauses_at_the_next_step_and_bad_pause_times_are_refused(harness):
+    flags = _paused_flags(harness)
+    assert harness.spin_until(lambda: len(harness.states) >= 1)
+    hold = list(harness.states[0].effort)
+    assert not _trigger(harness, 'resume').success
+    result = _trigger(harness, 'pause')
+    assert result.success and 'next step' in result.message
+    assert not _trigger(harness, 'pause').success               # already pausing
+    assert not harness.command(hold)
+    assert harness.spin_until(lambda: flags[-1] is True)
+    assert 'already paused' in _trigger(harness, 'pause').message
+    # pause_at must lie ahead of the simulated time (2 ms is the held state: not ahead).
+    for bad, why in ((0.002, 'not ahead'), (-1.0, '>= 0'), (float('nan'), '>= 0'),
+                     ('soon', '>= 0')):
+        result = harness.node.set_parameters([Parameter('pause_at', value=bad)])[0]
+        assert not result.successful and why in result.reason, (bad, result.reason)
+    assert harness.node.set_parameters([Parameter('pause_at', value=0.01)])[0].successful
+    assert harness.node.set_parameters([Parameter('pause_at', value=1)])[0].successful  # int s
+    assert harness.node.set_parameters([Parameter('pause_at', value=0.01)])[0].successful
+    assert _trigger(harness, 'resume').success
+    assert harness.spin_until(lambda: len(harness.states) == 2)
+    for _ in range(3):                                          # 4, 6, 8 ms
+        assert harness.command(hold)
+    assert not harness.command(hold)                            # 10 ms: paused again
+    assert harness.node.pauses == 2
+    assert harness.node.set_parameters([Parameter('pause_at', value=0.0)])[0].successful
+
+
+@pytest.mark.parametrize('harness', [{'mode': 'realtime'}], indirect=True)
+def test_realtime_mode_cannot_pause(harness):
+    result = _trigger(harness, 'pause')
+    assert not result.success and 'lockstep' in result.message
+    result = harness.node.set_parameters([Parameter('pause_at', value=5.0)])[0]
+    assert not result.successful and 'lockstep' in result.reason

@@ -174,6 +174,7 @@ class ClosedLoop:
         self.node = rclpy.create_node(self._node_name, context=self._context)
         self._executor = rclpy.executors.SingleThreadedExecutor(context=self._context)
         self._executor.add_node(self.node)
+        self._clients = {}
         self.started_wall = time.monotonic()
         self._log_files = {name: open(os.path.join(self.log_dir, f'{name}.log'), 'w+')
                            for name in self._commands}
@@ -228,6 +229,28 @@ class ClosedLoop:
             self.stop_processes()
             raise RuntimeError(failure + ''.join(
                 f'\n--- {name} log ---\n{text[-4000:]}' for name, text in self.logs.items()))
+
+    def call(self, srv_type, name: str, request, timeout: float = 10.0):
+        """
+        Call service ``name`` and spin ``node`` until the response comes; return it.
+
+        Raises RuntimeError if the service is not there or does not answer in ``timeout`` s.
+        """
+        client = self._clients.get(name)
+        if client is None:
+            client = self._clients[name] = self.node.create_client(srv_type, name)
+        self.spin_until(client.service_is_ready, timeout, f'service {name}')
+        future = client.call_async(request)
+        self.spin_until(future.done, timeout, f'the answer of {name}')
+        return future.result()
+
+    def spin_until(self, predicate: Callable[[], bool], timeout: float, what: str) -> None:
+        """Spin ``node`` until ``predicate()``; RuntimeError naming ``what`` after ``timeout``."""
+        end = time.monotonic() + timeout
+        while not predicate():
+            if time.monotonic() > end:
+                raise RuntimeError(f'{what} not seen in {timeout} s')
+            self.spin_once(0.05)
 
     def kill(self, name: str) -> None:
         """Kill process ``name`` outright (SIGKILL), as a crash would; its log is kept."""
@@ -288,12 +311,18 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
 
     ``sim_params`` and ``controller_params`` override the installed config YAMLs;
     ``relay_params`` puts the fault-injection relay between them; ``events`` are
-    ``(t, action)`` pairs: ``action(loop)`` runs once the run's time (from its first step)
-    reaches ``t`` s (kill a process, call a service...). Raises RuntimeError (with the
-    processes' logs) when a process dies or the run does not reach ``duration`` within
-    ``wall_timeout`` s.
+    ``(t, action)`` pairs: the simulator pauses before its state stamped ``t`` s (the run
+    starts at 0; the simulator's
+    ``pause_at``, so exactly at that step), ``action(loop)`` runs (kill a process, call a
+    service with :meth:`ClosedLoop.call`...), then the simulator resumes: the run is the same
+    every time. Raises RuntimeError (with the processes' logs) when a process dies or the run
+    does not reach ``duration`` within ``wall_timeout`` s.
     """
+    from rclpy.parameter import Parameter
     from rclpy.qos import DurabilityPolicy, QoSProfile
+    from rcl_interfaces.srv import GetParameters, SetParameters
+    from std_msgs.msg import Bool
+    from std_srvs.srv import Trigger
     from tde_msgs.msg import ControllerState, GroundTruth
 
     n_max = int(duration * 500.0 * 1.1) + 1000
@@ -304,12 +333,20 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
     truth: dict[int, tuple] = {}
     faults: list[float] = []
     pending = sorted(events, key=lambda e: e[0])
+    sim_params = dict(sim_params or {})
+    if pending:
+        if sim_params.get('mode', 'lockstep') != 'lockstep':
+            raise ValueError('events need the simulator in lockstep (they pause it)')
+        sim_params['pause_at'] = float(pending[0][0])
+    paused = [False]
+    last_state_ns = [-1]   # the newest controller state's stamp, whatever its status
     count = [0]
     names: list[str] = []
     first_wall = [0.0]
     last_wall = [0.0]
 
     def on_state(msg: ControllerState) -> None:
+        last_state_ns[0] = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         if msg.status == ControllerState.STATUS_FAULT:
             faults.append(msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec)
         if msg.status != ControllerState.STATUS_RUNNING or count[0] >= n_max:
@@ -331,13 +368,37 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
         ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         truth[ns] = (tuple(msg.position), msg.stability_measure, tuple(msg.applied_effort))
 
+    def on_paused(msg: Bool) -> None:
+        paused[0] = msg.data
+
+    def settle(pause_at: float) -> None:
+        """Wait for the outputs of the step before the pause: recorded the same every run."""
+        rate = loop.call(GetParameters, '/puma_sim/get_parameters',
+                         GetParameters.Request(names=['rate'])).values[0].double_value
+        period_ns = round(1e9 / rate)
+        previous = (-(-round(pause_at * 1e9) // period_ns) - 1) * period_ns
+        loop.spin_until(lambda: previous in truth and last_state_ns[0] >= previous, 10.0,
+                        f'the controller state and ground truth of {previous * 1e-9} s')
+
     def done() -> bool:
+        if paused[0] and pending:
+            # The simulator holds the event's state: act, arm the next pause, go on.
+            paused[0] = False
+            t_event, action = pending.pop(0)
+            settle(t_event)
+            action(loop)
+            if pending:
+                pause_at = Parameter('pause_at', value=float(pending[0][0]))
+                result = loop.call(SetParameters, '/puma_sim/set_parameters',
+                                   SetParameters.Request(parameters=[pause_at.to_parameter_msg()]))
+                if not result.results[0].successful:
+                    raise RuntimeError(f'pause_at refused: {result.results[0].reason}')
+            result = loop.call(Trigger, '/puma_sim/resume', Trigger.Request())
+            if not result.success:
+                raise RuntimeError(f'/puma_sim/resume refused: {result.message}')
         if not count[0]:
             return False
-        elapsed = rows['t'][count[0] - 1] - rows['t'][0]
-        while pending and elapsed >= pending[0][0] - 1e-9:
-            pending.pop(0)[1](loop)
-        return elapsed >= duration - 1e-9
+        return rows['t'][count[0] - 1] - rows['t'][0] >= duration - 1e-9
 
     loop = ClosedLoop(law, sim_params=sim_params, controller_params=controller_params,
                       domain_id=domain_id, log_dir=log_dir, relay_params=relay_params)
@@ -347,6 +408,9 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
                                               on_state, qos),
                 loop.node.create_subscription(GroundTruth, '/puma_sim/ground_truth',
                                               on_truth, qos)]
+        loop.node.create_subscription(Bool, '/puma_sim/paused', on_paused,
+                                      QoSProfile(depth=1,
+                                                 durability=DurabilityPolicy.TRANSIENT_LOCAL))
         loop.run(done, lambda: all(s.get_publisher_count() > 0 for s in subs), wall_timeout,
                  f'{duration} s of sim time')
     n = count[0]
