@@ -8,7 +8,7 @@ tracking error and the recovery time:
 
 - peak error: max over joints and steps of |q_d - q| (true position), deg;
 - recovery time: the longest stretch of time, s, in which the controller was not RUNNING
-  or the error was outside the band 2 x the fault-free peak (the fault-free run's own peak
+  (HOLDING or FAULT) or the error was outside the band 2 x the fault-free peak (the fault-free run's own peak
   error defines what "recovered" means).
 
 Every scenario must keep every applied torque finite and inside the limits. The figures go
@@ -89,7 +89,8 @@ def _figures(run, band_deg):
     err = np.degrees(np.max(np.abs(run.true_error[have]), axis=1))
     t = run.t[have] - run.t[0]
     peak = float(np.nanmax(err))
-    out = np.sort(np.concatenate([t[err > band_deg], run.fault_stamps - run.t[0]]))
+    out = np.sort(np.concatenate([t[err > band_deg], run.fault_stamps - run.t[0],
+                                  run.hold_stamps - run.t[0]]))
     if not out.size:
         return peak, 0.0
     breaks = np.flatnonzero(np.diff(out) > 0.0021)  # a step back in the band ends a stretch
@@ -101,10 +102,10 @@ def _figures(run, band_deg):
 def test_fault_free_run_is_the_reference(fault_runs):
     run = fault_runs('none')
     assert run.t[-1] - run.t[0] == pytest.approx(DURATION)
-    assert run.fault_stamps.size == 0
+    assert run.fault_stamps.size == 0 and run.hold_stamps.size == 0
     peak = float(np.nanmax(np.abs(np.degrees(run.true_error))))
     assert peak < 0.05
-    _record('none', peak, 0.0, 0, 2.0 * peak)
+    _record('none', peak, 0.0, 0, 0, 2.0 * peak)
 
 
 @pytest.mark.parametrize('name', [n for n in SCENARIOS if n != 'none'])
@@ -119,16 +120,17 @@ def test_fault_is_survived_with_safe_torques(fault_runs, controller_params, name
     band = 2.0 * float(np.nanmax(np.abs(np.degrees(reference.true_error))))
     peak, recovery = _figures(run, band)
     print(f'{name}: peak error {peak:.4f} deg, recovery {recovery:.3f} s, '
-          f'{run.fault_stamps.size} FAULT states')
-    _record(name, peak, recovery, run.fault_stamps.size, band)
+          f'{run.hold_stamps.size} HOLDING and {run.fault_stamps.size} FAULT states')
+    _record(name, peak, recovery, run.hold_stamps.size, run.fault_stamps.size, band)
     # Bounded: the arm never leaves the neighbourhood of the reference, and comes back.
     assert peak < 2.0, (name, peak)
     assert recovery < 2.0, (name, recovery)
     if name == 'simulator_reset':
         # The position jump is detected: hold, FAULT, then re-activation from the new pose.
-        assert run.fault_stamps.size > 0
+        assert run.hold_stamps.size > 0 and run.fault_stamps.size > 0
+        assert run.hold_stamps.max() < run.fault_stamps.min()
     elif name not in ('controller_restart',):
-        assert run.fault_stamps.size == 0, name
+        assert run.fault_stamps.size == 0 and run.hold_stamps.size == 0, name
 
 
 @pytest.mark.parametrize('name', ['drop_10_percent', 'controller_restart', 'simulator_reset',
@@ -147,11 +149,12 @@ def test_fault_runs_are_deterministic(fault_runs, name):
     np.testing.assert_array_equal(again.effort[:n], first.effort[:n])
     np.testing.assert_array_equal(again.true_error[:n - 2], first.true_error[:n - 2])
     np.testing.assert_array_equal(again.fault_stamps, first.fault_stamps)
+    np.testing.assert_array_equal(again.hold_stamps, first.hold_stamps)
     m = min(len(first.applied_effort), len(again.applied_effort))
     np.testing.assert_array_equal(again.applied_effort[:m], first.applied_effort[:m])
 
 
-def _record(name, peak, recovery, faults, band):
+def _record(name, peak, recovery, holds, faults, band):
     path = os.path.join('results', 'fault_injection.json')
     os.makedirs('results', exist_ok=True)
     data = {}
@@ -159,7 +162,8 @@ def _record(name, peak, recovery, faults, band):
         with open(path) as f:
             data = json.load(f)
     data[name] = {'peak_error_deg': peak, 'recovery_time_s': recovery,
-                  'fault_states': int(faults), 'band_deg': band,
+                  'holding_states': int(holds), 'fault_states': int(faults),
+                  'band_deg': band,
                   'law': LAW, 'duration_s': DURATION, 'onset_s': ONSET}
     with open(path, 'w') as f:
         json.dump(data, f, indent=2, sort_keys=True)

@@ -64,6 +64,7 @@ class RunResult:
     startup_time: float              # s from starting the processes to the first step
     logs: dict[str, str] = field(default_factory=dict)
     fault_stamps: np.ndarray = field(default_factory=lambda: np.zeros(0))  # s, FAULT states
+    hold_stamps: np.ndarray = field(default_factory=lambda: np.zeros(0))   # s, HOLDING states
     applied_effort: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # N m
 
     @property
@@ -332,6 +333,7 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
             'tau': np.zeros((n_max, n_joints)), 'ct': np.zeros(n_max)}
     truth: dict[int, tuple] = {}
     faults: list[float] = []
+    holds: list[float] = []
     pending = sorted(events, key=lambda e: e[0])
     sim_params = dict(sim_params or {})
     if pending:
@@ -347,8 +349,9 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
 
     def on_state(msg: ControllerState) -> None:
         last_state_ns[0] = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        if msg.status == ControllerState.STATUS_FAULT:
-            faults.append(msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec)
+        if msg.status in (ControllerState.STATUS_FAULT, ControllerState.STATUS_HOLDING):
+            (faults if msg.status == ControllerState.STATUS_FAULT else holds).append(
+                msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec)
         if msg.status != ControllerState.STATUS_RUNNING or count[0] >= n_max:
             return
         i = count[0]
@@ -430,4 +433,5 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
                      true_error=true_err, stability_measure=stab,
                      wall_time=last_wall[0] - first_wall[0],
                      startup_time=first_wall[0] - loop.started_wall, logs=loop.logs,
-                     fault_stamps=np.array(faults), applied_effort=applied)
+                     fault_stamps=np.array(faults), hold_stamps=np.array(holds),
+                     applied_effort=applied)

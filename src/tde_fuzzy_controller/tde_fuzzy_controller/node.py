@@ -19,9 +19,9 @@ checked (names, lengths, stamps, finite and physically possible positions). A re
 is answered by HOLDING the last valid torque, for at most ``hold_steps`` in a row; then the
 controller is in FAULT: it publishes the safe torque (``fault_effort``: zero, or the last
 valid torque), status FAULT with the reason in ``~/state``, and logs the reason (throttled).
-A held sample is reported with status FAULT too (its law step did not run; the message says
-"input rejected"), with a reason starting "holding the last valid torque (k/hold_steps)";
-the controller stays active through a hold.
+A held sample is reported with status HOLDING (its law step did not run), with a reason
+starting "holding the last valid torque (k/hold_steps)"; the controller stays active through
+a hold.
 A watchdog timer of the control node (100 Hz) enters FAULT when no valid state came for
 ``state_timeout`` s of wall time and repeats the safe torque while none arrives. FAULT ends
 with ``auto_recover`` after ``recovery_samples`` consistent samples, or by the ``~/reset``
@@ -368,8 +368,10 @@ class TdeFuzzyControllerNode(Node):
             logger.error(sup.reason, throttle_duration_sec=1.0)
         compute_time = time.perf_counter() - wall
         self._send(cmd, time.perf_counter())
-        self._publish_state(msg.header.stamp, sup.since_valid,
-                            ControllerState.STATUS_FAULT, sup.reason, compute_time, law, cmd)
+        status = ControllerState.STATUS_HOLDING if verdict == Verdict.HOLD else \
+            ControllerState.STATUS_FAULT
+        self._publish_state(msg.header.stamp, sup.since_valid, status, sup.reason,
+                            compute_time, law, cmd)
 
     def _non_finite(self, wall: float, settings: Settings) -> None:
         """Enter FAULT and send the safe torque: the law computed a non-finite torque."""

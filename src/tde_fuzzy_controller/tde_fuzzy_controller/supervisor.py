@@ -42,11 +42,12 @@ from typing import Sequence
 
 import numpy as np
 
-__all__ = ['FAULT', 'FAULT_EFFORTS', 'RUNNING', 'Supervisor', 'SupervisorConfig', 'Verdict',
-           'WAITING', 'WATCHDOG_PERIOD']
+__all__ = ['FAULT', 'FAULT_EFFORTS', 'HOLDING', 'RUNNING', 'Supervisor', 'SupervisorConfig',
+           'Verdict', 'WAITING', 'WATCHDOG_PERIOD']
 
-#: Modes, numbered as tde_msgs/ControllerState's STATUS_* constants.
-WAITING, RUNNING, FAULT = 0, 1, 2
+#: Modes, numbered as tde_msgs/ControllerState's STATUS_* constants. HOLDING is only a
+#: status: through a hold the mode stays RUNNING (the controller stays active).
+WAITING, RUNNING, FAULT, HOLDING = 0, 1, 2, 3
 
 #: Torque published in FAULT: zero, or the last valid torque held.
 FAULT_EFFORTS = ('zero', 'hold')

@@ -340,7 +340,7 @@ def test_invalid_samples_hold_then_fault_then_recover_seeded(harness):
         assert send(t, [0.0, NAN, 0.0])
         t += 0.002
         assert commands[-1] == valid
-        assert states[-1].status == ControllerState.STATUS_FAULT
+        assert states[-1].status == ControllerState.STATUS_HOLDING
         assert states[-1].status_reason.startswith(f'holding the last valid torque ({k + 1}/5)')
     # ... the sixth enters FAULT: zero torque, the reason in the state.
     assert send(t, [0.0, NAN, 0.0])
@@ -379,7 +379,7 @@ def test_each_kind_of_invalid_sample_is_answered_with_the_held_torque(harness, k
     t_bad = t + kwargs.pop('t', 0.0)
     assert send(t_bad, kwargs.pop('positions'), **kwargs)
     assert commands[-1] == valid
-    assert states[-1].status == ControllerState.STATUS_FAULT
+    assert states[-1].status == ControllerState.STATUS_HOLDING
     assert 'holding the last valid torque (1/5)' in states[-1].status_reason
     assert node.rejected == 1
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from tde_fuzzy_controller.parameters import build_settings, PARAMETERS
-from tde_fuzzy_controller.supervisor import (FAULT, RUNNING, Supervisor, SupervisorConfig,
-                                             Verdict, WAITING, WATCHDOG_PERIOD)
+from tde_fuzzy_controller.supervisor import (FAULT, HOLDING, RUNNING, Supervisor,
+                                             SupervisorConfig, Verdict, WAITING, WATCHDOG_PERIOD)
 
 JOINTS = ('waist', 'shoulder', 'elbow')
 L = 0.002
@@ -47,8 +47,9 @@ def _running(config=CFG):
 
 
 def test_modes_are_numbered_like_the_controller_state_message():
-    # tde_msgs/ControllerState: STATUS_WAITING = 0, STATUS_RUNNING = 1, STATUS_FAULT = 2.
-    assert (WAITING, RUNNING, FAULT) == (0, 1, 2)
+    from tde_msgs.msg import ControllerState as S
+    assert (WAITING, RUNNING, FAULT, HOLDING) == \
+        (S.STATUS_WAITING, S.STATUS_RUNNING, S.STATUS_FAULT, S.STATUS_HOLDING)
 
 
 def test_first_valid_sample_activates_and_then_samples_step():

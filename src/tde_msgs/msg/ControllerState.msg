@@ -5,6 +5,9 @@
 uint8 STATUS_WAITING = 0   # no valid joint state yet: nothing is commanded
 uint8 STATUS_RUNNING = 1   # tracking the reference
 uint8 STATUS_FAULT = 2     # input rejected or missing: safe torque, see status_reason
+uint8 STATUS_HOLDING = 3   # input rejected while running: the last valid torque is sent
+                           # again (at most hold_steps in a row, then FAULT); the law did
+                           # not step; see status_reason
 
 std_msgs/Header header     # stamp = stamp of the joint state this step answers
 string[] joint_names
