@@ -8,8 +8,8 @@ tracking error and the recovery time:
 
 - peak error: max over joints and steps of |q_d - q| (true position), deg;
 - recovery time: the longest stretch of time, s, in which the controller was not RUNNING
-  (HOLDING or FAULT) or the error was outside the band 2 x the fault-free peak (the fault-free run's own peak
-  error defines what "recovered" means).
+  (HOLDING or FAULT) or the error was outside the band 2 x the fault-free peak (the
+  fault-free run's own peak error defines what "recovered" means).
 
 Every scenario must keep every applied torque finite and inside the limits. The figures go
 to results/fault_injection.json (and the README's table).
