@@ -28,6 +28,7 @@ from typing import Mapping
 import yaml
 
 from .closed_loop import ClosedLoop, parse_assignments
+from .parameters import flatten_parameters
 
 __all__ = ['load_config', 'main', 'record_run', 'report_experiment']
 
@@ -52,14 +53,7 @@ def _controller_parameters(overrides: Mapping) -> dict:
     """Return the installed controller parameters with ``overrides`` applied (flat names)."""
     with open(_share_config('controller.yaml')) as f:
         tree = yaml.safe_load(f)['tde_fuzzy_controller']['ros__parameters']
-
-    def flatten(node, prefix=''):
-        for key, value in node.items():
-            if isinstance(value, dict):
-                yield from flatten(value, f'{prefix}{key}.')
-            else:
-                yield f'{prefix}{key}', value
-    params = dict(flatten(tree))
+    params = flatten_parameters(tree)
     params.update(overrides)
     return params
 

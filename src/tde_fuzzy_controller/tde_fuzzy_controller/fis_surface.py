@@ -32,6 +32,7 @@ import numpy as np
 
 from .fis import FisConfig, MamdaniFis, membership
 from .fis_io import from_parameters, read_fis, write_fis
+from .parameters import flatten_parameters
 
 __all__ = ['main', 'load_parameters_yaml', 'surface_table']
 
@@ -43,14 +44,6 @@ _LINEAR_STYLE = dict(color='tab:blue', linestyle='--', linewidth=1.5, label='$s$
 def _tsm_style(gamma: float) -> dict:
     return dict(color='red', linestyle=':', linewidth=2.0,
                 label=rf'$\mathrm{{sig}}(s)^{{{gamma:g}}}$')
-
-
-def _flatten(tree: dict, prefix: str = ''):
-    for key, value in tree.items():
-        if isinstance(value, dict):
-            yield from _flatten(value, f'{prefix}{key}.')
-        else:
-            yield f'{prefix}{key}', value
 
 
 def load_parameters_yaml(path: str) -> FisConfig:
@@ -68,7 +61,7 @@ def load_parameters_yaml(path: str) -> FisConfig:
     for node in (NODE, '/' + NODE, '/**'):
         section = tree.get(node) if isinstance(tree, dict) else None
         if isinstance(section, dict) and isinstance(section.get('ros__parameters'), dict):
-            params = dict(_flatten(section['ros__parameters']))
+            params = flatten_parameters(section['ros__parameters'])
             return from_parameters({k: v for k, v in params.items() if k.startswith('fis.')})
     raise ValueError(f'{path}: no {NODE}: ros__parameters: section')
 

@@ -21,7 +21,7 @@ from .supervisor import FAULT_EFFORTS, SupervisorConfig
 from .trajectory import ProfileConfig
 
 __all__ = ['EXECUTORS', 'INITIAL_EFFORT', 'PARAMETERS', 'FIS_FILE', 'Settings', 'build_settings',
-           'fis_parameters']
+           'fis_parameters', 'flatten_parameters']
 
 _DEFAULTS = ControllerConfig()
 _PID = PidConfig()
@@ -134,6 +134,17 @@ _FIS_DESCRIPTIONS = {
     'fis.allow_unstable': ('Accept a FIS that violates x fuzzy(x) > 0 (the condition of the '
                            "paper's stability argument).", False),
 }
+
+
+def flatten_parameters(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
+    """Return a ``ros__parameters`` tree of a YAML file as ``{dotted.name: value}``."""
+    flat: dict[str, Any] = {}
+    for key, value in tree.items():
+        if isinstance(value, dict):
+            flat.update(flatten_parameters(value, f'{prefix}{key}.'))
+        else:
+            flat[f'{prefix}{key}'] = value
+    return flat
 
 
 def fis_parameters(config: FisConfig) -> dict[str, tuple[Any, str, bool]]:

@@ -5,22 +5,15 @@ import pathlib
 import yaml
 
 from tde_fuzzy_controller.fis import FisConfig
-from tde_fuzzy_controller.parameters import FIS_FILE, fis_parameters, PARAMETERS
+from tde_fuzzy_controller.parameters import (FIS_FILE, fis_parameters, flatten_parameters,
+                                             PARAMETERS)
 
 YAML = pathlib.Path(__file__).resolve().parents[1] / 'config' / 'controller.yaml'
 
 
-def _flatten(tree, prefix=''):
-    for key, value in tree.items():
-        if isinstance(value, dict):
-            yield from _flatten(value, f'{prefix}{key}.')
-        else:
-            yield f'{prefix}{key}', value
-
-
 def test_yaml_and_node_defaults_agree():
     with open(YAML) as f:
-        params = dict(_flatten(yaml.safe_load(f)['tde_fuzzy_controller']['ros__parameters']))
+        params = flatten_parameters(yaml.safe_load(f)['tde_fuzzy_controller']['ros__parameters'])
     expected = {name: spec.default for name, spec in PARAMETERS.items()}
     expected.update({name: v[0] for name, v in fis_parameters(FisConfig.paper()).items()})
     expected[FIS_FILE] = ''
