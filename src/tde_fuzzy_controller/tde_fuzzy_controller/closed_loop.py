@@ -313,11 +313,11 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
     ``sim_params`` and ``controller_params`` override the installed config YAMLs;
     ``relay_params`` puts the fault-injection relay between them; ``events`` are
     ``(t, action)`` pairs: the simulator pauses before its state stamped ``t`` s (the run
-    starts at 0; the simulator's
-    ``pause_at``, so exactly at that step), ``action(loop)`` runs (kill a process, call a
-    service with :meth:`ClosedLoop.call`...), then the simulator resumes: the run is the same
-    every time. Raises RuntimeError (with the processes' logs) when a process dies or the run
-    does not reach ``duration`` within ``wall_timeout`` s.
+    starts at 0; the simulator's ``pause_at``, so exactly at that step), ``action(loop)``
+    runs (kill a process, call a service with :meth:`ClosedLoop.call`...), then the
+    simulator resumes: the run is the same every time. Raises RuntimeError (with the
+    processes' logs) when a process dies or the run does not reach ``duration`` within
+    ``wall_timeout`` s.
     """
     from rclpy.parameter import Parameter
     from rclpy.qos import DurabilityPolicy, QoSProfile

@@ -354,46 +354,41 @@ class TdeFuzzyControllerNode(Node):
             return  # decimate a faster stream to the control rate
         sup = self._sup
         law = settings.config.law
-        logger = self.get_logger()
         if verdict == Verdict.IGNORE:
-            logger.warn(f'state rejected: {sup.reason}', throttle_duration_sec=1.0)
+            self.get_logger().warn(f'state rejected: {sup.reason}', throttle_duration_sec=1.0)
             self._publish_state(msg.header.stamp, 0.0, ControllerState.STATUS_WAITING,
                                 sup.reason, time.perf_counter() - wall, law, None)
             return
-        if verdict == Verdict.HOLD:
-            cmd = self._cmd   # untouched since the last valid step: the last valid torque
-            logger.warn(f'state rejected, {sup.reason}', throttle_duration_sec=1.0)
-        else:
-            cmd = self._safe_cmd(settings)
-            logger.error(sup.reason, throttle_duration_sec=1.0)
+        if verdict != Verdict.HOLD:
+            self._fault(msg.header.stamp, sup.since_valid, time.perf_counter() - wall,
+                        settings)
+            return
+        self.get_logger().warn(f'state rejected, {sup.reason}', throttle_duration_sec=1.0)
+        cmd = self._cmd   # untouched since the last valid step: the last valid torque
         compute_time = time.perf_counter() - wall
         self._send(cmd, time.perf_counter())
-        status = ControllerState.STATUS_HOLDING if verdict == Verdict.HOLD else \
-            ControllerState.STATUS_FAULT
-        self._publish_state(msg.header.stamp, sup.since_valid, status, sup.reason,
-                            compute_time, law, cmd)
+        self._publish_state(msg.header.stamp, sup.since_valid, ControllerState.STATUS_HOLDING,
+                            sup.reason, compute_time, law, cmd)
+
+    def _fault(self, stamp, dt: float, compute_time: float, settings: Settings) -> None:
+        """In FAULT: log the reason, send the safe torque, publish the FAULT state."""
+        reason = self._sup.reason
+        self.get_logger().error(reason, throttle_duration_sec=1.0)
+        cmd = self._safe_cmd(settings)
+        self._send(cmd, time.perf_counter())
+        self._publish_state(stamp, dt, ControllerState.STATUS_FAULT, reason, compute_time,
+                            settings.config.law, cmd)
 
     def _non_finite(self, wall: float, settings: Settings) -> None:
         """Enter FAULT and send the safe torque: the law computed a non-finite torque."""
-        sup = self._sup
-        sup.fail('non-finite torque computed', settings.supervision)
-        cmd = self._safe_cmd(settings)
-        self.get_logger().error(sup.reason, throttle_duration_sec=1.0)
-        self._send(cmd, time.perf_counter())
-        self._publish_state(self._stamp, sup.dt, ControllerState.STATUS_FAULT, sup.reason,
-                            time.perf_counter() - wall, settings.config.law, cmd)
+        self._sup.fail('non-finite torque computed', settings.supervision)
+        self._fault(self._stamp, self._sup.dt, time.perf_counter() - wall, settings)
 
     def _on_watchdog(self) -> None:
         """Timer of the control thread: FAULT and the safe torque while no state arrives."""
         settings = self._settings
-        sup = self._sup
-        if not sup.watchdog(time.perf_counter(), settings.supervision):
-            return
-        cmd = self._safe_cmd(settings)
-        self._send(cmd, time.perf_counter())
-        self.get_logger().error(sup.reason, throttle_duration_sec=1.0)
-        self._publish_state(self._stamp, 0.0, ControllerState.STATUS_FAULT, sup.reason, 0.0,
-                            settings.config.law, cmd)
+        if self._sup.watchdog(time.perf_counter(), settings.supervision):
+            self._fault(self._stamp, 0.0, 0.0, settings)
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response):
         """``~/reset``: clear FAULT, re-activate at the next valid sample (control thread)."""
