@@ -10,6 +10,7 @@ with the bags.
 import glob
 import json
 import os
+import re
 
 import pytest
 
@@ -68,3 +69,8 @@ def test_report_files_and_numbers(results):
     with open(os.path.join(results, 'results.md')) as f:
         text = f.read()
     assert 'tde_fuzzy' in text and 'pid' in text
+    # Every figure the overall results.md shows is there, relative to it.
+    links = re.findall(r'!\[[^]]*\]\(([^)]+)\)', text)
+    assert 'default/tracking_errors.png' in links
+    for link in links:
+        assert os.path.exists(os.path.join(results, link)), link

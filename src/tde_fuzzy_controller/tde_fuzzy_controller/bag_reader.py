@@ -26,7 +26,7 @@ from typing import Optional
 
 import numpy as np
 
-from .recording import RUN_CONFIG_KEY
+from .recording import _SEPARATOR, RUN_CONFIG_KEY
 
 __all__ = ['CONTROLLER_STATE', 'GROUND_TRUTH', 'RunData', 'crop', 'read_bag', 'split_runs',
            'tde_msgs_directory', 'typestore_for']
@@ -158,7 +158,7 @@ def typestore_for(connections=()):
             if conn.msgdef.format == MessageDefinitionFormat.MSG and data.strip():
                 types.update(get_types_from_msg(data, conn.msgtype))
             elif conn.msgdef.format == MessageDefinitionFormat.IDL and data.strip():
-                sep = '=' * 80 + '\n'
+                sep = _SEPARATOR
                 for part in (data.split(sep)[1:] if data.startswith(sep) else [data]):
                     types.update(get_types_from_idl(part.split('\n', 1)[1]
                                                     if part.startswith('IDL: ') else part))
@@ -312,9 +312,8 @@ def _assemble(path: Path, label: str, states: list, truths: list, running_only: 
         if len(msg.saturated) == n_joints:
             saturated[i] = msg.saturated
     laws = np.array([m.law for m in good], dtype=object)
-    used = list(dict.fromkeys(laws.tolist()))
     run = RunData(
-        path=str(path), label=label, joint_names=names, law='+'.join(used), laws=laws,
+        path=str(path), label=label, joint_names=names, law=_law_of(laws), laws=laws,
         t=stamps * 1e-9, saturated=saturated,
         sample_interval=np.array([m.sample_interval for m in good], dtype=float),
         compute_time=np.array([m.compute_time for m in good], dtype=float),
@@ -357,14 +356,18 @@ def _attach_truth(run: RunData, stamps: np.ndarray, truths: list) -> None:
     run.payload = payload
 
 
+def _law_of(laws: np.ndarray) -> str:
+    """Return the laws of the steps, in order of first use, joined by '+'."""
+    return '+'.join(dict.fromkeys(laws.tolist()))
+
+
 def _slice(run: RunData, sl: slice, label: str) -> RunData:
     changes = {}
     for f in fields(run):
         value = getattr(run, f.name)
         if isinstance(value, np.ndarray) and value.shape[:1] == (run.n,):
             changes[f.name] = value[sl]
-    laws = changes['laws']
-    changes['law'] = '+'.join(dict.fromkeys(laws.tolist()))
+    changes['law'] = _law_of(changes['laws'])
     changes['warnings'] = list(run.warnings)
     return replace(run, label=label, **changes)
 
@@ -400,7 +403,7 @@ def split_runs(run: RunData, *, on_law_change: bool = True,
     pieces = []
     seen: dict = {}
     for a, b in zip(starts, ends):
-        law = '+'.join(dict.fromkeys(run.laws[a:b].tolist()))
+        law = _law_of(run.laws[a:b])
         seen[law] = seen.get(law, 0) + 1
         name = f'{run.label}: {law}' + (f' #{seen[law]}' if seen[law] > 1 else '')
         pieces.append(_slice(run, slice(int(a), int(b)), name))

@@ -27,15 +27,14 @@ from typing import Mapping
 
 import yaml
 
-from .closed_loop import ClosedLoop, parse_assignments
+from .closed_loop import _share_file, ClosedLoop, parse_assignments
 from .parameters import flatten_parameters
 
 __all__ = ['load_config', 'main', 'record_run', 'report_experiment']
 
 
 def _share_config(name: str) -> str:
-    from ament_index_python.packages import get_package_share_directory
-    return os.path.join(get_package_share_directory('tde_fuzzy_controller'), 'config', name)
+    return _share_file('tde_fuzzy_controller', 'config', name)
 
 
 def load_config(path: str | None = None) -> dict:
@@ -125,7 +124,7 @@ def report_experiment(out: str, scenarios, laws, duration: float) -> dict:
     past the end before it stops). Returns the overall summary.
     """
     from .bag_reader import crop, read_bag
-    from .report import write_report
+    from .report import results_markdown, write_report
 
     from .config import LAWS
 
@@ -143,8 +142,9 @@ def report_experiment(out: str, scenarios, laws, duration: float) -> dict:
         paper = [r for r in runs if r.law in LAWS]
         if paper and len(paper) < len(runs):
             write_report(paper, os.path.join(out, scenario, 'paper_laws'), quiet=True)
-        with open(os.path.join(out, scenario, 'results.md')) as f:
-            tables += [f'## Scenario `{scenario}`', '', f.read(), '']
+        # The scenario's results.md, its figure links relative to the top folder.
+        tables += [f'## Scenario `{scenario}`', '', results_markdown(summary, f'{scenario}/'),
+                   '']
     with open(os.path.join(out, 'summary.json'), 'w') as f:
         json.dump(overall, f, indent=2)
     with open(os.path.join(out, 'results.md'), 'w') as f:

@@ -185,7 +185,7 @@ def run_metrics(run, m_bar: Optional[Sequence[float]] = None) -> dict:
     Parameters
     ----------
     run : RunData
-        The run (any object with the same array attributes).
+        The run.
     m_bar : sequence of float, optional
         Mbar per joint for the TDE error; default: from the run configuration, else
         identified (see the module documentation).
@@ -195,24 +195,26 @@ def run_metrics(run, m_bar: Optional[Sequence[float]] = None) -> dict:
     dict
         ``joints``: {joint name: {metric: value}} with the metrics of :data:`JOINT_METRICS`
         (plus ``max_true_error_deg`` with ground truth); ``steps``, ``duration_s``,
-        ``m_bar``, ``m_bar_source``.
+        ``m_bar``, ``m_bar_source``; ``eps``, the TDE error per step (rad/s^2, None
+        without Mbar).
 
     """
-    duration = float(run.t[-1] - run.t[0]) if len(run.t) > 1 else 0.0
+    duration = run.duration
     rms_e = np.degrees(rms(run.e))
     max_e = np.degrees(_max_abs(run.e))
     rms_s = rms(run.s)
     tv = total_variation(run.effort)
     tv_rate = tv / duration if duration > 0 else np.full_like(tv, np.nan)
     mb, source = _m_bar(run, m_bar)
+    eps = None
     if mb is not None:
         eps = tde_error(run.t, run.q, run.injection, run.compensator, mb)
         eps_rms, eps_max = rms(eps), _max_abs(eps)
     else:
         eps_rms = eps_max = np.full(len(run.joint_names), np.nan)
     true_max = None
-    if getattr(run, 'q_true', None) is not None:
-        true_max = np.degrees(_max_abs(run.q_d - run.q_true))
+    if run.has_ground_truth:
+        true_max = np.degrees(_max_abs(run.true_error))
     joints = {}
     for j, name in enumerate(run.joint_names):
         entry = {'rms_error_deg': float(rms_e[j]), 'max_error_deg': float(max_e[j]),
@@ -224,4 +226,4 @@ def run_metrics(run, m_bar: Optional[Sequence[float]] = None) -> dict:
         joints[name] = entry
     return {'steps': int(len(run.t)), 'duration_s': duration,
             'm_bar': None if mb is None else [float(v) for v in mb], 'm_bar_source': source,
-            'joints': joints}
+            'joints': joints, 'eps': eps}

@@ -89,17 +89,6 @@ class _ParameterProbe:
             pass
 
 
-def _executor(kind: str, context):
-    from rclpy.executors import SingleThreadedExecutor
-    if kind == 'events':
-        try:
-            from rclpy.experimental import EventsExecutor
-            return EventsExecutor(context=context)
-        except ImportError:
-            pass
-    return SingleThreadedExecutor(context=context)
-
-
 def _print_counts(recorder, elapsed: float) -> None:
     counts = recorder.counts
     types = recorder.topics
@@ -120,6 +109,7 @@ def _print_counts(recorder, elapsed: float) -> None:
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Run the command line; return the exit status."""
+    from puma_sim_bridge.spin import EXECUTORS, make_executor
     import rclpy
     from rclpy.signals import SignalHandlerOptions
     from rclpy.utilities import remove_ros_args
@@ -152,8 +142,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                         help='store no run configuration')
     parser.add_argument('--include-hidden', action='store_true',
                         help='with --all, also record hidden topics')
-    parser.add_argument('--executor', choices=('events', 'single'), default='events',
-                        help='rclpy executor (default: the events executor, ~3x faster)')
+    parser.add_argument('--executor', choices=EXECUTORS, default='events',
+                        help='rclpy executor, as the nodes\' executor parameter (default: '
+                             'the events executor, ~3x faster)')
     args = parser.parse_args(remove_ros_args(['record'] + full)[1:])
     if not args.all and not args.topics:
         parser.error('give topics to record or --all')
@@ -192,7 +183,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         recorder = BagRecorder(node, args.output, args.topics, all_topics=args.all,
                                storage=args.storage, time_source=args.time_source,
                                depth=args.depth, include_hidden=args.include_hidden)
-        executor = _executor(args.executor, context)
+        executor = make_executor(args.executor, context)
         executor.add_node(node)
         if not args.no_config:
             probe = _ParameterProbe(node, args.config_from)

@@ -34,7 +34,7 @@ import numpy as np
 from .bag_reader import crop, read_bag, RunData, split_runs
 from .metrics import run_metrics
 
-__all__ = ['FIGURES', 'main', 'plot_runs', 'write_report']
+__all__ = ['FIGURES', 'main', 'plot_runs', 'results_markdown', 'write_report']
 
 #: Window (s) of the moving average the TDE-error figure shows: the raw eps is dominated by
 #: the encoder quantization (one count / L^2 = 1.6 rad/s^2 on the AT2); the metrics use it raw.
@@ -170,7 +170,9 @@ def _cell(text: str) -> str:
     return str(text).replace('|', '\\|')
 
 
-def _markdown(results: list, figures: Sequence[str]) -> str:
+def results_markdown(summary: dict, figure_dir: str = '') -> str:
+    """Return results.md of a :func:`write_report` summary; figures under ``figure_dir``."""
+    results = summary['runs']
     head = ['run', 'law', 'joint'] + [title for _, title, _ in _COLUMNS]
     lines = ['# Results', '',
              'Per run and joint: tracking error e (measured, deg), sliding variable s, '
@@ -191,8 +193,8 @@ def _markdown(results: list, figures: Sequence[str]) -> str:
                      f'Mbar for eps = [{text}] kg m^2 ({res["m_bar_source"]}); bag '
                      f'`{res["bag"]}`')
     lines.append('')
-    for name in figures:
-        lines += [f'![{FIGURES[name][0]}]({name})', '']
+    for name in summary['figures']:
+        lines += [f'![{FIGURES[name][0]}]({figure_dir}{name})', '']
     return '\n'.join(lines)
 
 
@@ -213,8 +215,6 @@ def write_report(runs: Sequence[RunData], out_dir: str,
 
     Returns the summary (the content of summary.json).
     """
-    from .metrics import tde_error
-
     os.makedirs(out_dir, exist_ok=True)
     results = []
     eps = []
@@ -226,9 +226,7 @@ def write_report(runs: Sequence[RunData], out_dir: str,
                         'm_bar_source': metrics['m_bar_source'], 'config': run.run_config,
                         'ground_truth': run.has_ground_truth, 'warnings': run.warnings,
                         'joints': metrics['joints']})
-        mb = metrics['m_bar']
-        eps.append(None if mb is None else
-                   tde_error(run.t, run.q, run.injection, run.compensator, mb))
+        eps.append(metrics['eps'])
     figures = []
     for name, (title, ylabel, quantity) in FIGURES.items():
         if quantity == 'eps' and all(x is None for x in eps):
@@ -243,7 +241,7 @@ def write_report(runs: Sequence[RunData], out_dir: str,
         json.dump(summary, f, indent=2, allow_nan=False)
         f.write('\n')
     with open(os.path.join(out_dir, 'results.md'), 'w', encoding='utf-8') as f:
-        f.write(_markdown(summary['runs'], figures))
+        f.write(results_markdown(summary))
     if not quiet:
         _print_table(summary['runs'])
         for res in summary['runs']:
