@@ -393,8 +393,9 @@ class BagRecorder:
 
     @property
     def pending(self) -> list[str]:
-        """Return the requested topics not subscribed yet (type not known yet)."""
-        return [name for name in self._requested if name not in self._topics]
+        """Return the requested topics not subscribed yet (type not known yet; skipped not)."""
+        return [name for name in self._requested
+                if name not in self._topics and name not in self._skipped]
 
     @property
     def skipped(self) -> dict[str, str]:

@@ -286,6 +286,20 @@ def test_sqlite3_storage_has_the_definitions_too(ros, tmp_path):
     assert run.n == 5 and run.run_config == CONFIG and run.has_ground_truth
 
 
+def test_a_topic_of_an_unknown_type_is_skipped_not_waited_for(ros, tmp_path):
+    context, node, peer, spin_until = ros
+    recorder = BagRecorder(node, str(tmp_path / 'bag'),
+                           TOPICS[:1] + [('/odd', 'no_such_pkg/msg/Odd')])
+    recorder.start()
+    try:
+        assert 'no_such_pkg/msg/Odd' in recorder.skipped['/odd']
+        # Nothing left to discover: a caller waiting for "not pending" goes on.
+        assert recorder.pending == []
+        assert list(recorder.topics) == ['/joint_states']
+    finally:
+        recorder.close()
+
+
 def test_a_bag_is_never_overwritten(ros, tmp_path):
     context, node, peer, spin_until = ros
     with pytest.raises(FileExistsError):
