@@ -62,7 +62,7 @@ from tde_msgs.msg import GroundTruth, RealtimeTiming
 from tde_msgs.srv import ResetSimulation
 
 from .model import PumaModel, RobotParams
-from .spin import EXECUTORS, run_node
+from .spin import check_executor, run_node
 
 __all__ = ['PumaSimNode', 'main']
 
@@ -177,10 +177,7 @@ class PumaSimNode(Node):
         params = RobotParams(**values)
         params.validate()
         p = {name: self.get_parameter(name).value for name in _NODE_PARAMETERS}
-        if p['executor'] not in EXECUTORS:
-            raise ValueError(f'executor = {p["executor"]!r}: choose one of '
-                             f'{", ".join(EXECUTORS)}')
-        self.executor_kind = p['executor']
+        self.executor_kind = check_executor(p['executor'])
         if p['mode'] not in _MODES:
             raise ValueError(f'mode = {p["mode"]!r}: choose one of {", ".join(_MODES)}')
         if not (math.isfinite(p['rate']) and p['rate'] > 0.0):

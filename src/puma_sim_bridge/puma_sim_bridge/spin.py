@@ -22,7 +22,8 @@ from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedE
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-__all__ = ['EXECUTORS', 'make_executor', 'prefer_synchronous_publication', 'run_node', 'spin']
+__all__ = ['EXECUTORS', 'check_executor', 'make_executor', 'prefer_synchronous_publication',
+           'run_node', 'spin']
 
 EXECUTORS = ('events', 'single_threaded')
 
@@ -33,14 +34,19 @@ def prefer_synchronous_publication() -> None:
     os.environ.setdefault('RMW_FASTRTPS_PUBLICATION_MODE', 'SYNCHRONOUS')
 
 
+def check_executor(kind: str) -> str:
+    """Return ``kind`` if it is one of :data:`EXECUTORS`; else ValueError naming them."""
+    if kind not in EXECUTORS:
+        raise ValueError(f'executor = {kind!r}: choose one of {", ".join(EXECUTORS)}')
+    return kind
+
+
 def make_executor(kind: str, context: rclpy.context.Context) -> Executor:
     """Return an executor of ``kind`` (one of :data:`EXECUTORS`) for ``context``."""
-    if kind == 'events':
+    if check_executor(kind) == 'events':
         from rclpy.experimental import EventsExecutor
         return EventsExecutor(context=context)
-    if kind == 'single_threaded':
-        return SingleThreadedExecutor(context=context)
-    raise ValueError(f'executor = {kind!r}: choose one of {", ".join(EXECUTORS)}')
+    return SingleThreadedExecutor(context=context)
 
 
 def spin(node: Node, kind: str) -> None:

@@ -68,7 +68,7 @@ def bare_lockstep(law: str = 'tde_fuzzy', duration: float = 20.0, *,
     """
     from rosgraph_msgs.msg import Clock
 
-    from .bench_realtime import _cpu_seconds
+    from .bench_realtime import process_cpu
     from .closed_loop import ClosedLoop
     stamps: list[float] = []
     walls: list[float] = []
@@ -79,11 +79,11 @@ def bare_lockstep(law: str = 'tde_fuzzy', duration: float = 20.0, *,
         stamps.append(msg.clock.sec + 1e-9 * msg.clock.nanosec)
         walls.append(time.monotonic())
         if len(stamps) == 1:
-            cpu['start'] = {name: _cpu_seconds(pid) for name, pid in loop.pids.items()}
+            cpu['start'] = process_cpu(loop)
 
     def done() -> bool:
         if len(stamps) > 1 and stamps[-1] - stamps[0] >= duration - 1e-9:
-            cpu['end'] = {name: _cpu_seconds(pid) for name, pid in loop.pids.items()}
+            cpu['end'] = process_cpu(loop)
             return True
         return False
 
@@ -169,9 +169,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f'machine: {platform.node()} {platform.machine()}, {os.cpu_count()} cores, Python '
           f'{platform.python_version()}')
     if 'machine' in sections:
-        for key, prio in (('machine_stalls', 0), ('machine_stalls_fifo', args.rt_priority)):
-            if key.endswith('fifo') and prio <= 0:
-                continue
+        runs = [('machine_stalls', 0)]
+        if args.rt_priority > 0:
+            runs.append(('machine_stalls_fifo', args.rt_priority))
+        for key, prio in runs:
             m = machine_stalls(5.0, prio)
             out[key] = m
             print(f'\n[machine] busy loop, 5 s{f", SCHED_FIFO {prio}" if prio else ""}: '

@@ -25,7 +25,7 @@ import time
 
 import numpy as np
 
-__all__ = ['machine_stalls', 'measure_realtime', 'two_hosts']
+__all__ = ['machine_stalls', 'measure_realtime', 'process_cpu', 'two_hosts']
 
 # Fast DDS over UDP only: two hosts share no memory, so the shared-memory transport that
 # Fast DDS uses between processes of one host must not carry the traffic here.
@@ -52,6 +52,11 @@ def _cpu_seconds(pid: int) -> float:
     with open(f'/proc/{pid}/stat') as f:
         fields = f.read().rsplit(')', 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def process_cpu(loop) -> dict[str, float]:
+    """Return the CPU time so far, s, of each process of a ClosedLoop, by name."""
+    return {name: _cpu_seconds(pid) for name, pid in loop.pids.items()}
 
 
 def _rss_kib(pid: int) -> int:
@@ -115,7 +120,7 @@ def measure_realtime(duration: float = 60.0, law: str = 'tde_fuzzy', *,
         if 'start' not in marks:
             # The controller runs: from here the window is measured.
             marks['start'] = time.monotonic()
-            marks['cpu0'] = {name: _cpu_seconds(pid) for name, pid in loop.pids.items()}
+            marks['cpu0'] = process_cpu(loop)
             if rt_priority > 0:
                 marks['fifo_threads'] = {name: _set_fifo(pid, rt_priority)
                                          for name, pid in loop.pids.items()}
@@ -134,7 +139,7 @@ def measure_realtime(duration: float = 60.0, law: str = 'tde_fuzzy', *,
         if time.monotonic() - marks['start'] < duration + 1.2:
             return False
         marks['end'] = time.monotonic()
-        marks['cpu1'] = {name: _cpu_seconds(pid) for name, pid in loop.pids.items()}
+        marks['cpu1'] = process_cpu(loop)
         return True
 
     with loop:

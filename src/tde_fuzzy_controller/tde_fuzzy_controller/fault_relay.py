@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import sys
 
-from puma_sim_bridge.spin import run_node
+from puma_sim_bridge.spin import check_executor, run_node
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -54,8 +54,6 @@ from std_msgs.msg import Float64MultiArray
 from .faults import Decision, FaultConfig, FaultInjector, PARAMETERS
 
 __all__ = ['FaultRelayNode', 'main']
-
-EXECUTORS = ('events', 'single_threaded')
 
 
 def _counter(name: str) -> property:
@@ -86,11 +84,8 @@ class FaultRelayNode(Node):
             description='events (rclpy EventsExecutor) or single_threaded.', read_only=True,
             dynamic_typing=True))
         config = FaultConfig.from_values(
-            {name: self._value(name) for name in PARAMETERS})  # ValueError on a bad one
-        self.executor_kind = self.get_parameter('executor').value
-        if self.executor_kind not in EXECUTORS:
-            raise ValueError(f'executor = {self.executor_kind!r}: choose one of '
-                             f'{", ".join(EXECUTORS)}')
+            {name: self.get_parameter(name).value for name in PARAMETERS})  # ValueError if bad
+        self.executor_kind = check_executor(self.get_parameter('executor').value)
         self.faults = FaultInjector(config)
         self._warned = {'unsolicited': 0, 'mismatched': 0}
 
@@ -103,10 +98,6 @@ class FaultRelayNode(Node):
         self._cmd = Float64MultiArray()
         self._connect_timer = self.create_timer(0.05, self._connect)
         self.get_logger().info(f'{config.describe()}; waiting for the controller')
-
-    def _value(self, name: str):
-        value = self.get_parameter(name).value
-        return list(value) if name == 'disturbance_torque' and value is not None else value
 
     def _connect(self) -> None:
         """Connect to the simulator once a controller reads and writes our topics."""
