@@ -559,17 +559,9 @@ class PumaModel:
         qd = self._qd
         q0, q1, q2 = q
         v0, v1, v2 = qd
-        m = self._pb_mass_matrix(body, q)
+        i00, i01, i02, i11, i12, i22 = self._inverse_mass(q)
         h0, h1, h2 = self._pb_inverse_dynamics(body, q, qd, [0.0, 0.0, 0.0])
         ja0, ja1, ja2 = self._armature
-        r0, r1, r2 = m
-        a00 = r0[0] + ja0
-        a01 = r0[1]
-        a02 = r0[2]
-        a11 = r1[1] + ja1
-        a12 = r1[2]
-        a22 = r2[2] + ja2
-        i00, i01, i02, i11, i12, i22 = _inverse_sym3(a00, a01, a02, a11, a12, a22)
         b0, b1, b2 = self._viscous
         fv0 = -b0 * v0
         fv1 = -b1 * v1
@@ -719,14 +711,17 @@ class PumaModel:
             raise ValueError(f'm_bar: expected 3 values or a 3 x 3 matrix, got {m_bar!r}')
         # Diagonal M-bar (the simulator publishes this at every step): plain floats.
         qq = list(self._q) if q is None else _vector3('q', q)
-        r0, r1, r2 = self._pb_mass_matrix(self._body, qq)
-        ja0, ja1, ja2 = self._armature
-        i00, i01, i02, i11, i12, i22 = _inverse_sym3(r0[0] + ja0, r0[1], r0[2], r1[1] + ja1,
-                                                     r1[2], r2[2] + ja2)
+        i00, i01, i02, i11, i12, i22 = self._inverse_mass(qq)
         d0, d1, d2 = (float(x) for x in mb)
         return _spectral_norm3(((1.0 - i00 * d0, -i01 * d1, -i02 * d2),
                                 (-i01 * d0, 1.0 - i11 * d1, -i12 * d2),
                                 (-i02 * d0, -i12 * d1, 1.0 - i22 * d2)))
+
+    def _inverse_mass(self, q: list) -> tuple[float, ...]:
+        """Return (M_links(q) + diag(armature))^-1 as its six upper entries, plain floats."""
+        r0, r1, r2 = self._pb_mass_matrix(self._body, q)
+        ja0, ja1, ja2 = self._armature
+        return _inverse_sym3(r0[0] + ja0, r0[1], r0[2], r1[1] + ja1, r1[2], r2[2] + ja2)
 
     def close(self) -> None:
         """Disconnect the PyBullet client (idempotent)."""
