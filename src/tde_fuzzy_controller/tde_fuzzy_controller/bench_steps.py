@@ -82,7 +82,11 @@ def node_step_us(law: str, n: int = 3, samples: int = 20000) -> tuple[dict, dict
     from .node import TdeFuzzyControllerNode
     from .parameters import PARAMETERS
     cfg = _config(law, n)
-    overrides = [Parameter('law', value=law), Parameter('joints', value=list(cfg.joints))]
+    # The samples come as fast as the loop runs, not every 2 ms: a stall of this process
+    # (the VM stops it for up to ~0.1 s) must not trip the watchdog and send the rest of
+    # the samples down the FAULT path instead of the control step measured here.
+    overrides = [Parameter('law', value=law), Parameter('joints', value=list(cfg.joints)),
+                 Parameter('state_timeout', value=3600.0)]
     # Every per-joint parameter (a list of one number per default joint), repeated to n.
     for name, spec in PARAMETERS.items():
         d = spec.default
@@ -113,6 +117,9 @@ def node_step_us(law: str, n: int = 3, samples: int = 20000) -> tuple[dict, dict
                 node._on_joint_state(msg)
                 callback[k] = (time.perf_counter() - t0) * 1e6
                 compute[k] = node._state.compute_time * 1e6
+            if node.activations != 1 or node.rejected:
+                raise RuntimeError(f'node step bench left the control path: '
+                                   f'{node.activations} activations, {node.rejected} rejected')
         finally:
             node.destroy_node()
             rclpy.shutdown(context=context)
