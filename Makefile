@@ -26,7 +26,7 @@ build: setup
 
 # The main job: the paper's comparison, every run recorded (results/<date-time>/).
 demo: build
-	$(RUN) install/tde_fuzzy_controller/lib/tde_fuzzy_controller/experiment
+	$(RUN) install/tde_experiments/lib/tde_experiments/experiment
 
 # Package tests through colcon (unit, node and linter tests), then the system tests that
 # run the nodes as separate processes over DDS.
@@ -39,7 +39,7 @@ test: build
 # Timing is measured, never asserted (README, Performance). BENCH_ARGS, e.g.
 # BENCH_ARGS="--sections realtime,two_hosts --realtime-duration 60"; two_hosts needs root.
 bench: build
-	$(RUN) install/tde_fuzzy_controller/lib/tde_fuzzy_controller/bench $(BENCH_ARGS)
+	$(RUN) install/tde_experiments/lib/tde_experiments/bench $(BENCH_ARGS)
 	$(RUN) python benchmarks/fis_bench.py
 
 lock:

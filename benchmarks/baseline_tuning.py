@@ -49,11 +49,11 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'
                                 'tde_fuzzy_controller'))
 
 from puma_sim_bridge.model import PumaModel, RobotParams  # noqa: E402
-from tde_fuzzy_controller.baselines import (ComputedTorqueController, PidConfig,  # noqa: E402
-                                            PidEffortController)
-from tde_fuzzy_controller.config import ControllerConfig  # noqa: E402
-from tde_fuzzy_controller.laws import TdeController  # noqa: E402
-from tde_fuzzy_controller.trajectory import ProfileConfig, QuinticProfile  # noqa: E402
+from tde_fuzzy_controller.core.baselines import (ComputedTorqueController, PidConfig,  # noqa: E402
+                                                 PidEffortController)
+from tde_fuzzy_controller.core.config import ControllerConfig  # noqa: E402
+from tde_fuzzy_controller.core.laws import TdeController  # noqa: E402
+from tde_fuzzy_controller.core.trajectory import ProfileConfig, QuinticProfile  # noqa: E402
 
 PERIOD = 0.002
 SUBSTEPS = 4

@@ -27,8 +27,8 @@ import numpy as np
 import skfuzzy as fuzz
 from skfuzzy import control as ctrl
 
-from tde_fuzzy_controller import fis as fis_module
-from tde_fuzzy_controller.fis import FisConfig, MamdaniFis
+from tde_fuzzy_controller.fuzzy import fis as fis_module
+from tde_fuzzy_controller.fuzzy.fis import FisConfig, MamdaniFis
 
 S3 = np.array([0.0123, -0.271, 0.64])       # one 3-joint input (inside three segments)
 

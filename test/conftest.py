@@ -38,7 +38,7 @@ def protocol_run():
     Each law runs once, as separate simulator and controller processes on a ROS_DOMAIN_ID
     of its own; every system test that needs that run shares it.
     """
-    from tde_fuzzy_controller.closed_loop import run_closed_loop
+    from tde_experiments.harness import run_closed_loop
     cache = {}
 
     def run(law: str):

@@ -11,8 +11,8 @@ import math
 import numpy as np
 import pytest
 
-from tde_fuzzy_controller.closed_loop import run_closed_loop
-from tde_fuzzy_controller.trajectory import quintic
+from tde_experiments.harness import run_closed_loop
+from tde_fuzzy_controller.core.trajectory import quintic
 
 L = 0.002
 

@@ -14,7 +14,7 @@ import re
 
 import pytest
 
-from tde_fuzzy_controller.experiment import main
+from tde_experiments.experiment import main
 
 LAWS = ('tdc', 'tde_fuzzy', 'pid')
 
@@ -49,8 +49,8 @@ def test_every_run_is_a_bag_an_independent_reader_opens(results):
 
 
 def test_report_files_and_numbers(results):
-    from tde_fuzzy_controller.bag_reader import crop, read_bag
-    from tde_fuzzy_controller.metrics import run_metrics
+    from tde_experiments.bags.reader import crop, read_bag
+    from tde_experiments.analysis.metrics import run_metrics
     summary = json.load(open(os.path.join(results, 'default', 'summary.json')))
     assert [r['law'] for r in summary['runs']] == list(LAWS)
     for name in ('desired_trajectory.png', 'tracking_errors.png', 'sliding_variables.png',

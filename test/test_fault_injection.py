@@ -68,7 +68,7 @@ SCENARIOS = {
 @pytest.fixture(scope='module')
 def fault_runs():
     """Run each scenario once per session (cached); return name -> RunResult."""
-    from tde_fuzzy_controller.closed_loop import run_closed_loop
+    from tde_experiments.harness import run_closed_loop
     cache = {}
 
     def run(name):
@@ -137,7 +137,7 @@ def test_fault_is_survived_with_safe_torques(fault_runs, controller_params, name
                                   'payload_0_to_3kg'])
 def test_fault_runs_are_deterministic(fault_runs, name):
     """A second run of the scenario gives the same torques and errors, to the bit."""
-    from tde_fuzzy_controller.closed_loop import run_closed_loop
+    from tde_experiments.harness import run_closed_loop
     first = fault_runs(name)
     spec = SCENARIOS[name]
     again = run_closed_loop(LAW, DURATION, sim_params=spec.get('sim'),
@@ -171,7 +171,7 @@ def _record(name, peak, recovery, holds, faults, band):
 
 
 def test_events_need_lockstep():
-    from tde_fuzzy_controller.closed_loop import run_closed_loop
+    from tde_experiments.harness import run_closed_loop
     with pytest.raises(ValueError, match='lockstep'):
         run_closed_loop(LAW, 1.0, sim_params={'mode': 'realtime'},
                         events=[(0.5, _restart_controller)])

@@ -3,29 +3,30 @@
 <package format="3">
   <name>tde_fuzzy_controller</name>
   <version>0.1.0</version>
-  <description>Model-free TDE control of robot arms in torque mode: TDC and the TDE-Fuzzy controller with its comparison laws.</description>
+  <description>Model-free TDE control of robot arms in torque mode: TDC and the TDE-Fuzzy controller with its comparison laws. The controller alone: no simulator, no tooling.</description>
   <maintainer email="dev@tde-fuzzy.example">TDE-Fuzzy developers</maintainer>
   <license>Apache-2.0</license>
-
-  <exec_depend>rclpy</exec_depend>
-  <exec_depend>rcl_interfaces</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>std_srvs</exec_depend>
-  <exec_depend>tde_msgs</exec_depend>
+  <!-- Exactly what the code imports (test_package_xml.py checks it). launch/sim_demo.launch.py
+       also starts puma_sim_bridge's simulator: that demo needs it installed, the controller
+       does not, so it is no dependency. -->
   <exec_depend>ament_index_python</exec_depend>
-  <exec_depend>domain_coordinator</exec_depend>
-  <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-rosbags-pip</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
-  <exec_depend>puma_sim_bridge</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>tde_msgs</exec_depend>
+  <exec_depend>tde_ros_utils</exec_depend>
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
+  <test_depend>domain_coordinator</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-scikit-fuzzy-pip</test_depend>
+  <test_depend>python3-yaml</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -1,4 +1,4 @@
-"""Package set-up of tde_fuzzy_controller (ament_python)."""
+"""Package set-up of tde_fuzzy_controller (ament_python): the controller alone."""
 
 from glob import glob
 
@@ -26,14 +26,7 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            'controller = tde_fuzzy_controller.node:main',
-            'demo = tde_fuzzy_controller.demo:main',
-            'fis_surface = tde_fuzzy_controller.fis_surface:main',
-            'record = tde_fuzzy_controller.record:main',
-            'report = tde_fuzzy_controller.report:main',
-            'experiment = tde_fuzzy_controller.experiment:main',
-            'bench = tde_fuzzy_controller.bench:main',
-            'fault_relay = tde_fuzzy_controller.fault_relay:main',
+            'controller = tde_fuzzy_controller.ros.controller_node:main',
         ],
     },
 )

@@ -61,8 +61,8 @@ from std_srvs.srv import Trigger
 from tde_msgs.msg import GroundTruth, RealtimeTiming
 from tde_msgs.srv import ResetSimulation
 
-from .model import PumaModel, RobotParams
-from .spin import check_executor, run_node
+from puma_sim_bridge.model import PumaModel, RobotParams
+from tde_ros_utils.spin import check_executor, run_node
 
 __all__ = ['PumaSimNode', 'main']
 

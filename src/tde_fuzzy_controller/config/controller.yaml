@@ -94,7 +94,9 @@ tde_fuzzy_controller:
     # joint_trajectory_controller does with an effort interface, gains tuned on the
     # simulated AT2 (benchmarks/baseline_tuning.py); the integrator is seeded with the
     # reported holding effort. ctc: computed torque with the URDF's rigid-body model, the
-    # payload and rotor inertia it assumes, and no friction model; kp, kd as above.
+    # payload and rotor inertia it assumes, and no friction model; kp, kd as above. The
+    # model is handed in by name (this package imports no simulator): the simulated arm's
+    # is tde_experiments.arm_model:pybullet_arm_model, which the experiment tools set.
     pid:
       p: [11110.7, 10432.3, 3909.2]
       i: [444428.8, 417292.8, 175913.8]
@@ -104,3 +106,4 @@ tde_fuzzy_controller:
     ctc:
       payload_mass: 3.0
       armature: [0.5, 0.5, 0.25]
+      model: ''

@@ -1,4 +1,9 @@
-"""Simulated AT2 and the TDE controller; if either exits, the launch shuts down."""
+"""
+Simulated AT2 and the TDE controller; if either exits, the launch shuts down.
+
+Needs puma_sim_bridge (the simulator) and tde_experiments (the arm model of law ctc)
+installed beside this package; the controller itself needs neither.
+"""
 
 import os
 
@@ -7,6 +12,10 @@ from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, Shutdown
 from launch.substitutions import LaunchConfiguration, PythonExpression
 from launch_ros.actions import Node
+
+
+# The computed-torque baseline's model: the simulated arm (a name, not an import).
+CTC_MODEL = 'tde_experiments.arm_model:pybullet_arm_model'
 
 
 def generate_launch_description():
@@ -28,6 +37,7 @@ def generate_launch_description():
              parameters=[simulator_yaml, {'mode': mode}], on_exit=Shutdown()),
         Node(package='tde_fuzzy_controller', executable='controller',
              name='tde_fuzzy_controller', output='screen',
-             parameters=[controller_yaml, {'law': law, 'state_timeout': state_timeout}],
+             parameters=[controller_yaml, {'law': law, 'state_timeout': state_timeout,
+                                           'ctc.model': CTC_MODEL}],
              on_exit=Shutdown()),
     ])

@@ -1,1 +1,13 @@
-"""Model-free TDE control of robot arms: ROS-free core and the ROS 2 controller node."""
+"""
+Model-free TDE control of robot arms in torque mode: the controller alone.
+
+Layers, each importing only the ones above it:
+
+- :mod:`tde_fuzzy_controller.fuzzy`: the Mamdani FIS (numpy);
+- :mod:`tde_fuzzy_controller.core`: reference, signals, the laws (:class:`~.core.TdeController`),
+  compensators, supervision (:class:`~.core.Supervisor`) and the baselines (numpy);
+- :mod:`tde_fuzzy_controller.ros`: parameters and the node
+  (:class:`~.ros.controller_node.TdeFuzzyControllerNode`; rclpy and message packages).
+
+The simulator and the experiment tooling are other packages; this one imports neither.
+"""

@@ -6,8 +6,8 @@ import warnings
 import numpy as np
 import pytest
 
-from tde_fuzzy_controller.fis import (FisConfig, MamdaniFis, membership, PAPER_INPUT_SETS,
-                                      PAPER_OUTPUT_SETS, PAPER_RULES, trapezoid, triangle)
+from tde_fuzzy_controller.fuzzy.fis import (FisConfig, MamdaniFis, membership, PAPER_INPUT_SETS,
+                                            PAPER_OUTPUT_SETS, PAPER_RULES, trapezoid, triangle)
 
 
 @pytest.fixture(scope='module')

@@ -5,8 +5,8 @@ import pathlib
 
 import pytest
 
-from tde_fuzzy_controller.fis import FisConfig, MamdaniFis, PAPER_INPUT_SETS
-from tde_fuzzy_controller.fis_io import from_parameters, read_fis, to_parameters, write_fis
+from tde_fuzzy_controller.fuzzy.fis import FisConfig, MamdaniFis, PAPER_INPUT_SETS
+from tde_fuzzy_controller.fuzzy.fis_io import from_parameters, read_fis, to_parameters, write_fis
 
 PAPER_FIS = pathlib.Path(__file__).resolve().parents[1] / 'config' / 'paper.fis'
 

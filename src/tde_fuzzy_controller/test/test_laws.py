@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from tde_fuzzy_controller.config import ControllerConfig
-from tde_fuzzy_controller.laws import TdeController
-from tde_fuzzy_controller.trajectory import ProfileConfig, QuinticProfile
+from tde_fuzzy_controller.core.config import ControllerConfig
+from tde_fuzzy_controller.core.laws import TdeController
+from tde_fuzzy_controller.core.trajectory import ProfileConfig, QuinticProfile
 
 L = 0.002
 
@@ -179,7 +179,7 @@ def test_tsm_compensator_by_hand():
 
 
 def test_fuzzy_compensator_uses_the_fis():
-    from tde_fuzzy_controller.fis import FisConfig, MamdaniFis
+    from tde_fuzzy_controller.fuzzy.fis import FisConfig, MamdaniFis
     c = _two_steps('tde_fuzzy')
     fis = MamdaniFis(FisConfig.paper())
     expected = np.array([0.789 * 10, 0.713 * 15, 0.357 * 20]) * \
@@ -192,7 +192,7 @@ def test_fuzzy_compensator_uses_the_fis():
 def _run_and_switch(switch_time, new_law='tdc', n_before=5, n_after=40, anti_windup=True):
     """Drive a controller with a constant error, switch law, record the compensator torque."""
     from dataclasses import replace
-    from tde_fuzzy_controller.laws import LawSetup
+    from tde_fuzzy_controller.core.laws import LawSetup
     c = TdeController(LawSetup(ControllerConfig(law='tde_ivf', law_switch_time=switch_time),
                                anti_windup=anti_windup))
     c.reset([0.0, 0.0, 0.0], tau0=[0.0, 0.0, 0.0])

@@ -5,6 +5,7 @@ import time
 from typing import Callable, NamedTuple
 
 import domain_coordinator
+import fake_arm
 import numpy as np
 import pytest
 import rclpy
@@ -13,7 +14,7 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from tde_fuzzy_controller.node import TdeFuzzyControllerNode
+from tde_fuzzy_controller.ros.controller_node import TdeFuzzyControllerNode
 from tde_msgs.msg import ControllerState
 
 JOINTS = ['waist', 'shoulder', 'elbow']
@@ -136,7 +137,7 @@ def test_bad_states_are_rejected_and_nothing_is_published(harness, names, positi
 
 def test_duplicate_stamp_is_answered_again_but_not_processed_twice(harness):
     import time
-    from tde_fuzzy_controller.node import REPEAT_GUARD
+    from tde_fuzzy_controller.ros.controller_node import REPEAT_GUARD
     node, send, commands, _ = harness[:4]
     assert send(0.0, [0.0, 0.0, 0.0])
     # A copy right after the answer is a queued duplicate: answering it would step a
@@ -239,8 +240,8 @@ def test_fis_set_change_and_law_switch_reach_the_core(harness):
 
 def test_fis_file_parameter_loads_a_matlab_file(harness, tmp_path):
     from dataclasses import replace
-    from tde_fuzzy_controller.fis import FisConfig
-    from tde_fuzzy_controller.fis_io import write_fis
+    from tde_fuzzy_controller.fuzzy.fis import FisConfig
+    from tde_fuzzy_controller.fuzzy.fis_io import write_fis
     node = harness.node
     paper = FisConfig.paper()
     sets = tuple((n, (-0.05, 0.0, 0.05) if n == 'Zero' else p) for n, p in paper.input_sets)
@@ -256,8 +257,8 @@ def test_fis_file_parameter_loads_a_matlab_file(harness, tmp_path):
 
 def test_fis_file_with_other_set_names_is_rejected(harness, tmp_path):
     from dataclasses import replace
-    from tde_fuzzy_controller.fis import FisConfig
-    from tde_fuzzy_controller.fis_io import write_fis
+    from tde_fuzzy_controller.fuzzy.fis import FisConfig
+    from tde_fuzzy_controller.fuzzy.fis_io import write_fis
     paper = FisConfig.paper()
     renamed = replace(paper, input_sets=tuple(
         ('Z' if n == 'Zero' else n, p) for n, p in paper.input_sets),
@@ -295,10 +296,12 @@ def test_parameter_changes_over_the_parameter_services(harness):
 
 @pytest.mark.parametrize('law', ['pid', 'ctc'])
 def test_baselines_run_through_the_same_node(harness, law):
-    from tde_fuzzy_controller.baselines import ComputedTorqueController, PidEffortController
+    from tde_fuzzy_controller.core.baselines import ComputedTorqueController, PidEffortController
     node, send, commands, states = harness[:4]
     assert send(0.0, [0.0, 0.0, 0.0], effort=[0.0, 20.0, 5.0])
-    assert node.set_parameters([Parameter('law', value=law)])[0].successful
+    # ctc is handed its arm model by name: here a closed-form one (fake_arm.py).
+    assert node.set_parameters_atomically([Parameter('ctc.model', value=fake_arm.FACTORY),
+                                           Parameter('law', value=law)]).successful
     assert send(0.002, [0.0, 0.0, 0.0], effort=commands[-1])
     expected = PidEffortController if law == 'pid' else ComputedTorqueController
     assert isinstance(node._core, expected)

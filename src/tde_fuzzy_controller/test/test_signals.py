@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from tde_fuzzy_controller.config import ControllerConfig
-from tde_fuzzy_controller.laws import LawSetup, TdeController
-from tde_fuzzy_controller.signals import MeasuredSignals
-from tde_fuzzy_controller.trajectory import quintic
+from tde_fuzzy_controller.core.config import ControllerConfig
+from tde_fuzzy_controller.core.laws import LawSetup, TdeController
+from tde_fuzzy_controller.core.signals import MeasuredSignals
+from tde_fuzzy_controller.core.trajectory import quintic
 
 L = 0.002
 KP = np.array([100.0, 100.0, 100.0])
@@ -108,7 +108,7 @@ def test_anti_windup_bounds_the_integral_and_reduces_the_recovery_overshoot(law,
 
 
 def test_anti_windup_changes_nothing_while_nothing_saturates():
-    from tde_fuzzy_controller.trajectory import ProfileConfig, QuinticProfile
+    from tde_fuzzy_controller.core.trajectory import ProfileConfig, QuinticProfile
     cfg = ControllerConfig(law='tde_fuzzy')
     m = 1.3 * np.array(cfg.m_bar)          # the true inertia differs from M-bar: errors
     bias = np.array([0.0, 25.0, 8.0])
@@ -134,7 +134,7 @@ def test_anti_windup_changes_nothing_while_nothing_saturates():
 
 
 def test_baselines_do_not_opt_in():
-    from tde_fuzzy_controller.baselines import PidEffortController
+    from tde_fuzzy_controller.core.baselines import PidEffortController
     import inspect
     source = inspect.getsource(PidEffortController.step)
     assert 'sig.update(q, dt, q_d, dq_d, setup.sliding_kp, setup.sliding_kd)' in source

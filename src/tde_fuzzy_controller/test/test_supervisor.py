@@ -7,9 +7,10 @@ import threading
 import numpy as np
 import pytest
 
-from tde_fuzzy_controller.parameters import build_settings, PARAMETERS
-from tde_fuzzy_controller.supervisor import (FAULT, HOLDING, RUNNING, Supervisor,
-                                             SupervisorConfig, Verdict, WAITING, WATCHDOG_PERIOD)
+from tde_fuzzy_controller.ros.parameters import build_settings, PARAMETERS
+from tde_fuzzy_controller.core.supervisor import (FAULT, HOLDING, RUNNING, Supervisor,
+                                                  SupervisorConfig, Verdict, WAITING,
+                                                  WATCHDOG_PERIOD)
 
 JOINTS = ('waist', 'shoulder', 'elbow')
 L = 0.002
@@ -334,8 +335,8 @@ def test_normal_path_allocates_no_numpy_arrays():
 # -- parameters ------------------------------------------------------------------------------
 
 def _values(**changes):
-    from tde_fuzzy_controller.fis import FisConfig
-    from tde_fuzzy_controller.parameters import fis_parameters
+    from tde_fuzzy_controller.fuzzy.fis import FisConfig
+    from tde_fuzzy_controller.ros.parameters import fis_parameters
     values = {name: spec.default for name, spec in PARAMETERS.items()}
     values.update({name: v[0] for name, v in fis_parameters(FisConfig.paper()).items()})
     values.update(changes)

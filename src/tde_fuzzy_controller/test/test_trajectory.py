@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from tde_fuzzy_controller.trajectory import ProfileConfig, QuinticProfile, quintic
+from tde_fuzzy_controller.core.trajectory import ProfileConfig, QuinticProfile, quintic
 
 
 def _sample(profile, t, n=3):

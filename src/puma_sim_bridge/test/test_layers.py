@@ -1,0 +1,13 @@
+"""The simulator never imports the controller or the tooling (fresh-interpreter import)."""
+
+from tde_ros_utils.package_imports import import_all_without
+
+
+def test_simulator_imports_neither_the_controller_nor_the_tooling():
+    assert import_all_without('puma_sim_bridge',
+                              ('tde_fuzzy_controller', 'tde_experiments')) > 1
+
+
+def test_model_and_friction_are_ros_free():
+    for module in ('puma_sim_bridge.model', 'puma_sim_bridge.friction'):
+        import_all_without(module, ('rclpy', 'tde_msgs', 'tde_ros_utils', 'tde_fuzzy_controller'))

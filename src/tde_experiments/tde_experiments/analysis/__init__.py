@@ -1,0 +1,1 @@
+"""Metrics, reports and figures from recorded runs and from the FIS."""

@@ -1,0 +1,280 @@
+"""
+``bench``: measure the controller and the closed loop on this machine; print and write JSON.
+
+Sections (all by default, or those named with ``--sections``):
+
+machine
+    How often this machine stops a busy loop for more than 0.5 / 1 / 2 ms: the floor under
+    every real-time figure below.
+realtime
+    Simulator paced by the wall clock at 500 Hz and controller as separate processes on
+    this host, for ``--realtime-duration`` s: command rate, state-to-command latency (p50,
+    p99, max), late commands, CPU of each process, the controller's compute time.
+two_hosts
+    The same with the two nodes in separate network namespaces joined by a veth pair (as
+    on two computers; created and removed by the bench, needs root).
+lockstep
+    The 20 s protocol in lockstep over DDS, bare (only /clock observed) and with every
+    controller state and ground-truth message received by this process; and the same loop
+    in one process without ROS.
+steps
+    The controller step of every law for 3 joints: the core (reference + law), the node's
+    compute time and its whole callback without DDS; one physics substep.
+scaling
+    The same for n = 3, 6 and 12 joints on a generic state stream.
+choices
+    What the defaults were chosen by: the DDS round-trip floor of two idle processes for
+    each executor, publication mode and reliability, and the bare lockstep loop for each
+    executor and publication mode (CPU per step of each process).
+soak (only when named)
+    ``--soak-duration`` s (default 600) in real time: resident memory of both processes
+    over time and the late commands of every 1 s window (bursts).
+
+Nothing is asserted: on a shared machine timing is a measurement, not a test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import platform
+import sys
+import time
+
+import numpy as np
+
+from tde_experiments.bench.realtime import machine_stalls, measure_realtime, two_hosts
+from tde_experiments.bench.steps import (in_process_loop, law_step_us, node_step_us,
+                                         percentiles_us,
+                                         substep_us)
+
+__all__ = ['lockstep_throughput', 'main']
+
+SECTIONS = ('machine', 'realtime', 'two_hosts', 'lockstep', 'steps', 'scaling', 'choices',
+            'soak')
+DEFAULT_SECTIONS = SECTIONS[:-1]
+LAWS = ('tdc', 'tde_ivf', 'tde_tsm', 'tde_fuzzy')
+
+
+def bare_lockstep(law: str = 'tde_fuzzy', duration: float = 20.0, *,
+                  executor: str | None = None, env: dict | None = None) -> dict:
+    """
+    Run the protocol in lockstep over DDS with nothing but /clock observed; return timing.
+
+    This process only subscribes to /clock (8 bytes a step) to know the simulated time; the
+    controller state and the ground truth then have no reader and are not published.
+    ``executor`` sets both nodes' executor; ``env`` is added to both processes.
+    """
+    from rosgraph_msgs.msg import Clock
+
+    from tde_experiments.bench.realtime import process_cpu
+    from tde_experiments.harness import ClosedLoop
+    stamps: list[float] = []
+    walls: list[float] = []
+    cpu: dict = {}
+    params = {'executor': executor} if executor else None
+
+    def on_clock(msg) -> None:
+        stamps.append(msg.clock.sec + 1e-9 * msg.clock.nanosec)
+        walls.append(time.monotonic())
+        if len(stamps) == 1:
+            cpu['start'] = process_cpu(loop)
+
+    def done() -> bool:
+        if len(stamps) > 1 and stamps[-1] - stamps[0] >= duration - 1e-9:
+            cpu['end'] = process_cpu(loop)
+            return True
+        return False
+
+    loop = ClosedLoop(law, node_name='bench_lockstep', sim_params=params,
+                      controller_params=params, env=env)
+    with loop:
+        sub = loop.node.create_subscription(Clock, '/clock', on_clock, 10)
+        loop.run(done, lambda: sub.get_publisher_count() > 0, 600.0, f'{duration} s')
+    wall = walls[-1] - walls[0]
+    steps = len(stamps) - 1
+    return {'wall_time_s': wall, 'real_time_factor': duration / wall, 'steps': len(stamps),
+            'us_per_step': 1e6 * wall / steps,
+            'cpu_us_per_step': {name: 1e6 * (cpu['end'][name] - cpu['start'][name]) / steps
+                                for name in cpu['start']},
+            'executor': executor or 'default', 'env': env or {}}
+
+
+def lockstep_throughput(law: str = 'tde_fuzzy', duration: float = 20.0) -> dict:
+    """
+    Run the protocol in lockstep over DDS twice: bare, then with full diagnostics.
+
+    Bare: see :func:`bare_lockstep`. Monitored: every ControllerState and GroundTruth is
+    received and kept by this process, as the experiment and the system tests do.
+    """
+    from tde_experiments.harness import run_closed_loop
+    bare = bare_lockstep(law, duration)
+    run = run_closed_loop(law, duration)
+    return {
+        'law': law, 'duration_s': duration, 'bare': bare,
+        'monitored': {'wall_time_s': run.wall_time, 'real_time_factor': run.real_time_factor,
+                      'steps': len(run.t), 'us_per_step': 1e6 * run.wall_time / len(run.t),
+                      'controller_compute_us': percentiles_us(run.compute_time * 1e6),
+                      'max_error_deg': run.max_error_deg().tolist()},
+    }
+
+
+def _print_realtime(title: str, r: dict) -> None:
+    lat, pub, ct = r['latency_us'], r['publish_interval_us'], r['controller_compute_us']
+    cpu = ', '.join(f'{k} {v:.1f} %' for k, v in r['cpu_percent_of_one_core'].items())
+    print(f'{title}: {r["duration_s"]:.1f} s, law {r["law"]}'
+          f'{", SCHED_FIFO " + str(r["rt_priority"]) if r["rt_priority"] else ""}')
+    print(f'    command rate {r["command_rate_hz"]:.2f} Hz (target 500 +- 0.5 %), steps '
+          f'{r["step_rate_hz"]:.2f} Hz, {r["overruns"]} periods started late')
+    print(f'    state -> command latency p50 {lat["p50"]:.0f} us, p99 {lat["p99"]:.0f} us, '
+          f'max {lat["max"]:.0f} us (target p99 <= 1000 us)')
+    print(f'    late commands {r["late"]} of {r["late"] + r["answered"]} = '
+          f'{100 * r["late_fraction"]:.3f} % (target <= 0.1 %); {r["timeouts"]} periods at '
+          f'zero torque (command_timeout)')
+    print(f'    publish interval p99 {pub["p99"]:.0f} us, max {pub["max"]:.0f} us; CPU {cpu}')
+    print(f'    controller compute p50 {ct["p50"]:.1f} us, p99 {ct["p99"]:.1f} us')
+    if 'link' in r:
+        v = r['link']['veth_sim_side']
+        print(f'    link: {r["link"]["transport"]}; veth (sim side) rx {v["rx_packets"]} '
+              f'packets / {v["rx_bytes"]} B, tx {v["tx_packets"]} / {v["tx_bytes"]} B')
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the benchmark sections; return the exit status."""
+    parser = argparse.ArgumentParser(prog='bench', description=__doc__.splitlines()[1],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter,
+                                     epilog='\n'.join(__doc__.splitlines()[3:]))
+    parser.add_argument('--sections', default=','.join(DEFAULT_SECTIONS),
+                        help=f'comma-separated subset of {",".join(SECTIONS)}')
+    parser.add_argument('--law', default='tde_fuzzy', help='law of the closed-loop runs')
+    parser.add_argument('--realtime-duration', type=float, default=60.0)
+    parser.add_argument('--lockstep-duration', type=float, default=20.0)
+    parser.add_argument('--soak-duration', type=float, default=600.0)
+    parser.add_argument('--rt-priority', type=int, default=0,
+                        help='also run the machine and single-host real-time sections with '
+                             'SCHED_FIFO at this priority (needs the privilege); 0: not')
+    parser.add_argument('--json', default=None, help='output file (default '
+                        'results/bench/bench-<date-time>.json)')
+    args = parser.parse_args(argv)
+    sections = [s for s in args.sections.split(',') if s]
+    unknown = sorted(set(sections) - set(SECTIONS))
+    if unknown:
+        parser.error(f'unknown section(s) {", ".join(unknown)}; choose from '
+                     f'{", ".join(SECTIONS)}')
+    out = {'machine': {'node': platform.node(), 'cores': os.cpu_count(),
+                       'machine': platform.machine(), 'python': platform.python_version(),
+                       'rmw': os.environ.get('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp'),
+                       'date': datetime.datetime.now().isoformat(timespec='seconds')}}
+    print(f'machine: {platform.node()} {platform.machine()}, {os.cpu_count()} cores, Python '
+          f'{platform.python_version()}')
+    if 'machine' in sections:
+        runs = [('machine_stalls', 0)]
+        if args.rt_priority > 0:
+            runs.append(('machine_stalls_fifo', args.rt_priority))
+        for key, prio in runs:
+            m = machine_stalls(5.0, prio)
+            out[key] = m
+            print(f'\n[machine] busy loop, 5 s{f", SCHED_FIFO {prio}" if prio else ""}: '
+                  f'{m["gaps_over_0.5ms"]} gaps > 0.5 ms, {m["gaps_over_1ms"]} > 1 ms, '
+                  f'{m["gaps_over_2ms"]} > 2 ms ({m["gaps_over_2ms_per_s"]:.1f}/s), longest '
+                  f'{m["max_gap_ms"]:.1f} ms')
+    if 'realtime' in sections:
+        r = measure_realtime(args.realtime_duration, args.law)
+        out['realtime'] = r
+        _print_realtime('\n[realtime] one host', r)
+        if args.rt_priority > 0:
+            r = measure_realtime(args.realtime_duration, args.law, rt_priority=args.rt_priority)
+            out['realtime_fifo'] = r
+            _print_realtime('\n[realtime] one host', r)
+    if 'two_hosts' in sections:
+        try:
+            r = two_hosts(args.realtime_duration, args.law)
+            out['two_hosts'] = r
+            _print_realtime('\n[two_hosts] network namespaces + veth', r)
+        except (RuntimeError, OSError) as err:
+            out['two_hosts'] = {'error': str(err)}
+            print(f'\n[two_hosts] not run: {err}', file=sys.stderr)
+    if 'lockstep' in sections:
+        r = lockstep_throughput(args.law, args.lockstep_duration)
+        local = in_process_loop(args.lockstep_duration, args.law)
+        out['lockstep'] = r
+        out['in_process'] = local
+        print(f'\n[lockstep] {args.lockstep_duration:g} s protocol, {args.law}, 2 processes '
+              'over DDS')
+        for kind in ('bare', 'monitored'):
+            x = r[kind]
+            print(f'    {kind:<9} wall {x["wall_time_s"]:.2f} s, {x["real_time_factor"]:.2f}x '
+                  f'real time, {x["us_per_step"]:.0f} us per step')
+        print(f'    one process, no ROS: wall {local["wall_time_s"]:.2f} s, '
+              f'{local["real_time_factor"]:.1f}x real time; max error [deg] '
+              f'{np.round(local["max_error_deg"], 5).tolist()} (DDS: '
+              f'{np.round(r["monitored"]["max_error_deg"], 5).tolist()})')
+    if 'steps' in sections or 'scaling' in sections:
+        counts = (3, 6, 12) if 'scaling' in sections else (3,)
+        table = {}
+        print('\n[steps] median / p99 us: core step (reference + law) | node compute time '
+              '(state to torque) | node callback without DDS')
+        for n in counts:
+            for law in LAWS:
+                core = law_step_us(law, n)
+                callback, compute = node_step_us(law, n)
+                table[f'{law}/{n}'] = {'joints': n, 'law': law, 'core_step_us': core,
+                                       'node_compute_us': compute,
+                                       'node_callback_us': callback}
+                print(f'    {law:<10} n={n:<3} {core["median"]:6.1f} / {core["p99"]:6.1f} | '
+                      f'{compute["median"]:6.1f} / {compute["p99"]:6.1f} | '
+                      f'{callback["median"]:6.1f} / {callback["p99"]:6.1f}')
+        out['steps'] = table
+        sub = substep_us()
+        out['substep_us'] = sub
+        print(f'    physics substep (0.5 ms, armature + friction): median {sub["median"]:.1f} '
+              f'us, p99 {sub["p99"]:.1f} us')
+    if 'choices' in sections:
+        from tde_experiments.bench.choices import round_trip_floor
+        floor = {}
+        print('\n[choices] DDS round trip of two idle processes (3000 x Float64MultiArray), us')
+        for executor in ('events', 'single_threaded'):
+            for publication in ('SYNCHRONOUS', 'ASYNCHRONOUS'):
+                for reliability in ('reliable', 'best_effort'):
+                    key = f'{executor}/{publication}/{reliability}'
+                    floor[key] = round_trip_floor(executor, publication, reliability)
+                    print(f'    {key:<42} {floor[key]:6.0f}')
+        loops = {}
+        print(f'[choices] bare lockstep loop, {args.lockstep_duration:g} s protocol')
+        for executor, publication in (('events', 'SYNCHRONOUS'), ('events', 'ASYNCHRONOUS'),
+                                      ('single_threaded', 'SYNCHRONOUS'),
+                                      ('single_threaded', 'ASYNCHRONOUS')):
+            key = f'{executor}/{publication}'
+            r = bare_lockstep(args.law, args.lockstep_duration, executor=executor,
+                              env={'RMW_FASTRTPS_PUBLICATION_MODE': publication})
+            loops[key] = r
+            cpu = ', '.join(f'{k} {v:.0f}' for k, v in r['cpu_us_per_step'].items())
+            print(f'    {key:<30} {r["real_time_factor"]:.2f}x real time, '
+                  f'{r["us_per_step"]:.0f} us per step; CPU us per step: {cpu}')
+        out['choices'] = {'round_trip_us': floor, 'lockstep': loops}
+    if 'soak' in sections:
+        r = measure_realtime(args.soak_duration, args.law)
+        out['soak'] = r
+        _print_realtime(f'\n[soak] {args.soak_duration:g} s in real time', r)
+        late = np.array(r['late_per_window'])
+        print(f'    late commands per 1 s window: max {late.max()}, windows with any '
+              f'{int((late > 0).sum())} of {late.size}, with > 5 (1 %) {int((late > 5).sum())}')
+        for name, m in r['memory'].items():
+            print(f'    {name} resident memory: {m["start_kib"] / 1024:.1f} -> '
+                  f'{m["end_kib"] / 1024:.1f} MiB (max {m["max_kib"] / 1024:.1f}); first vs '
+                  f'last minute {m["first_minute_mean_kib"] / 1024:.2f} -> '
+                  f'{m["last_minute_mean_kib"] / 1024:.2f} MiB, '
+                  f'{m["growth_kib_per_hour"] / 1024:.2f} MiB/h')
+    path = args.json or os.path.join(
+        'results', 'bench', f'bench-{datetime.datetime.now():%Y%m%d-%H%M%S}.json')
+    os.makedirs(os.path.dirname(path) or '.', exist_ok=True)
+    with open(path, 'w') as f:
+        json.dump(out, f, indent=2)
+    print(f'\nwritten: {path}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

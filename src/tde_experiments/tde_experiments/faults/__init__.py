@@ -1,0 +1,1 @@
+"""Deterministic fault injection between the simulator and the controller."""

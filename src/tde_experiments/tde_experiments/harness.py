@@ -1,0 +1,442 @@
+"""
+Run the simulator and the controller as separate processes and collect the run.
+
+Used by the ``demo`` executable, the system tests and the benchmarks. The two nodes are
+started from their installed console scripts (the same ones ``ros2 run`` starts), isolated on
+their own ``ROS_DOMAIN_ID`` with localhost-only discovery, and this process listens to
+/tde_fuzzy_controller/state and /puma_sim/ground_truth until the simulated time reaches the
+requested duration.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import os
+import signal
+import subprocess
+import tempfile
+import time
+from typing import Callable, Mapping, Sequence
+
+import numpy as np
+
+from tde_experiments.arm_model import FACTORY as ARM_MODEL_FACTORY
+
+__all__ = ['ClosedLoop', 'RunResult', 'format_value', 'parse_assignments', 'run_closed_loop',
+           'share_file']
+
+
+def parse_assignments(items: list[str]) -> dict:
+    """Return ``{NAME: value}`` of command-line ``NAME:=VALUE`` items (values as YAML)."""
+    import yaml
+    out = {}
+    for item in items:
+        name, sep, value = item.partition(':=')
+        if not sep:
+            raise SystemExit(f'expected NAME:=VALUE, got {item!r}')
+        out[name] = yaml.safe_load(value)
+    return out
+
+
+def format_value(value) -> str:
+    """Format a parameter value for ``--ros-args -p name:=value``."""
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, (list, tuple)):
+        return '[' + ','.join(format_value(v) for v in value) + ']'
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+@dataclass
+class RunResult:
+    """What one closed-loop run produced (arrays: one row per control step)."""
+
+    law: str
+    joint_names: list[str]
+    t: np.ndarray                    # s, stamp of each step
+    position_desired: np.ndarray     # rad
+    position_error: np.ndarray       # rad, measured (quantized) e
+    sliding_variable: np.ndarray
+    effort: np.ndarray               # N m
+    compute_time: np.ndarray         # s per step
+    true_error: np.ndarray           # rad, q_d - true q (ground truth at the same stamp)
+    stability_measure: np.ndarray    # ||I - M^-1 Mbar|| at each step
+    wall_time: float                 # s from the first to the last step
+    startup_time: float              # s from starting the processes to the first step
+    logs: dict[str, str] = field(default_factory=dict)
+    fault_stamps: np.ndarray = field(default_factory=lambda: np.zeros(0))  # s, FAULT states
+    hold_stamps: np.ndarray = field(default_factory=lambda: np.zeros(0))   # s, HOLDING states
+    applied_effort: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # N m
+
+    @property
+    def duration(self) -> float:
+        """Return the simulated time covered, s."""
+        return float(self.t[-1] - self.t[0]) if len(self.t) > 1 else 0.0
+
+    @property
+    def real_time_factor(self) -> float:
+        """Return simulated seconds per wall second."""
+        return self.duration / self.wall_time if self.wall_time > 0 else float('nan')
+
+    def rms_error_deg(self) -> np.ndarray:
+        """Per-joint RMS of the measured tracking error, deg."""
+        return np.degrees(np.sqrt(np.mean(self.position_error ** 2, axis=0)))
+
+    def max_error_deg(self) -> np.ndarray:
+        """Per-joint max |tracking error|, deg."""
+        return np.degrees(np.max(np.abs(self.position_error), axis=0))
+
+
+def _executable(package: str, name: str) -> list[str]:
+    from ament_index_python.packages import get_package_prefix
+    path = os.path.join(get_package_prefix(package), 'lib', package, name)
+    if not os.path.exists(path):
+        raise FileNotFoundError(f'{path} not found: build the workspace (colcon build) and '
+                                'source install/setup.bash')
+    return [path]
+
+
+def _ros_args(params_file: str | None, overrides: Mapping[str, object]) -> list[str]:
+    args = ['--ros-args', '--log-level', 'info']
+    if params_file:
+        args += ['--params-file', params_file]
+    for name, value in overrides.items():
+        args += ['-p', f'{name}:={format_value(value)}']
+    return args
+
+
+def share_file(package: str, *parts: str) -> str:
+    from ament_index_python.packages import get_package_share_directory
+    return os.path.join(get_package_share_directory(package), *parts)
+
+
+class ClosedLoop:
+    """
+    Simulator and controller processes in lockstep, with a node of this process beside them.
+
+    A context manager: on entry the two processes start on their own ``ROS_DOMAIN_ID`` with
+    localhost-only discovery, and ``node`` (spun by ``spin_once``) can subscribe to whatever
+    it wants before :meth:`run` starts the simulator; on exit both processes get SIGINT and
+    their logs are kept in ``logs``.
+    """
+
+    def __init__(self, law: str, *, sim_params: Mapping[str, object] | None = None,
+                 controller_params: Mapping[str, object] | None = None,
+                 domain_id: int | None = None, log_dir: str | None = None,
+                 node_name: str = 'closed_loop_monitor',
+                 prefix: Mapping[str, list[str]] | None = None,
+                 env: Mapping[str, str] | None = None,
+                 relay_params: Mapping[str, object] | None = None):
+        self._domain = None
+        if domain_id is None:
+            # A domain of its own, reserved machine-wide the way ROS's launch_testing does
+            # (domain_coordinator), so that concurrent runs and tests never cross-talk.
+            import domain_coordinator
+            self._domain = domain_coordinator.domain_id()
+            domain_id = self._domain.__enter__()
+        self.domain_id = domain_id
+        self.log_dir = log_dir or tempfile.mkdtemp(prefix='tde_run_')
+        # ``env`` may widen discovery (the two-host bench: separate network namespaces).
+        self._env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
+                         ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_LOG_DIR=self.log_dir,
+                         PYTHONUNBUFFERED='1')
+        self._env.update(env or {})
+        # The simulator waits for our start call, so that this process sees state 0.
+        sim_overrides = {'mode': 'lockstep', 'autostart': False, **(sim_params or {})}
+        # In lockstep a wall-clock pause is no hazard (simulated time stops too): the
+        # controller's watchdog waits longer than the simulator's 1 s re-send.
+        lockstep = sim_overrides['mode'] == 'lockstep'
+        # The computed-torque baseline gets the simulated arm as its model.
+        ctrl_overrides = {'law': law, 'ctc.model': ARM_MODEL_FACTORY,
+                          **({'state_timeout': 5.0} if lockstep else {}),
+                          **(controller_params or {})}
+        self._commands = {
+            'sim': _executable('puma_sim_bridge', 'sim') + _ros_args(
+                share_file('puma_sim_bridge', 'config', 'simulator.yaml'), sim_overrides),
+            'controller': _executable('tde_fuzzy_controller', 'controller') + _ros_args(
+                share_file('tde_fuzzy_controller', 'config', 'controller.yaml'),
+                ctrl_overrides),
+        }
+        if relay_params is not None:
+            # The fault-injection relay between them: the simulator's topics move under sim/.
+            self._commands['sim'] += ['-r', 'joint_states:=sim/joint_states',
+                                      '-r', 'effort_controller/commands:=sim/commands']
+            self._commands['relay'] = _executable('tde_experiments', 'fault_relay') + \
+                _ros_args(None, relay_params)
+        # ``prefix``: a command to run a process under, e.g. ``ip netns exec NAME``.
+        for name, words in (prefix or {}).items():
+            self._commands[name] = list(words) + self._commands[name]
+        self._node_name = node_name
+        self.logs: dict[str, str] = {}
+        self.started_wall = 0.0
+
+    def __enter__(self) -> 'ClosedLoop':
+        import rclpy
+        os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = self._env['ROS_AUTOMATIC_DISCOVERY_RANGE']
+        self._context = rclpy.Context()
+        rclpy.init(context=self._context, domain_id=self.domain_id)
+        self.node = rclpy.create_node(self._node_name, context=self._context)
+        self._executor = rclpy.executors.SingleThreadedExecutor(context=self._context)
+        self._executor.add_node(self.node)
+        self._clients = {}
+        self.started_wall = time.monotonic()
+        self._log_files = {name: open(os.path.join(self.log_dir, f'{name}.log'), 'w+')
+                           for name in self._commands}
+        self._procs = {name: subprocess.Popen(cmd, env=self._env, stdout=self._log_files[name],
+                                              stderr=subprocess.STDOUT)
+                       for name, cmd in self._commands.items()}
+        return self
+
+    @property
+    def pids(self) -> dict[str, int]:
+        """Return the process ids of the running processes by name."""
+        return {name: p.pid for name, p in self._procs.items()}
+
+    def spin_once(self, timeout_sec: float = 0.1) -> None:
+        """Process at most one callback of ``node``."""
+        self._executor.spin_once(timeout_sec=timeout_sec)
+
+    def run(self, done: Callable[[], bool], ready: Callable[[], bool],
+            wall_timeout: float, what: str) -> None:
+        """
+        Start the simulator once ``ready()`` has held for 0.25 s, then spin until ``done()``.
+
+        The wait lets discovery finish both ways: ``ready`` sees our readers matched, the
+        settle time lets the remote writers match them too, so that nothing is missed.
+
+        Raises RuntimeError (with both processes' logs) if a process dies or ``done`` is not
+        reached within ``wall_timeout`` s of wall time.
+        """
+        from std_srvs.srv import Trigger
+        start = self.node.create_client(Trigger, '/puma_sim/start')
+        start_sent = False
+        ready_since = None
+        failure = None
+        while not done():
+            if not start_sent:
+                if ready() and start.service_is_ready():
+                    ready_since = ready_since or time.monotonic()
+                    if time.monotonic() - ready_since >= 0.25:
+                        start.call_async(Trigger.Request())
+                        start_sent = True
+                else:
+                    ready_since = None
+            self.spin_once(0.1)
+            dead = [n for n, p in self._procs.items() if p.poll() is not None]
+            if dead:
+                failure = f'{", ".join(dead)} exited early'
+                break
+            if time.monotonic() - self.started_wall > wall_timeout:
+                failure = f'{what} not reached in {wall_timeout} s'
+                break
+        if failure:
+            self.stop_processes()
+            raise RuntimeError(failure + ''.join(
+                f'\n--- {name} log ---\n{text[-4000:]}' for name, text in self.logs.items()))
+
+    def call(self, srv_type, name: str, request, timeout: float = 10.0):
+        """
+        Call service ``name`` and spin ``node`` until the response comes; return it.
+
+        Raises RuntimeError if the service is not there or does not answer in ``timeout`` s.
+        """
+        client = self._clients.get(name)
+        if client is None:
+            client = self._clients[name] = self.node.create_client(srv_type, name)
+        self.spin_until(client.service_is_ready, timeout, f'service {name}')
+        future = client.call_async(request)
+        self.spin_until(future.done, timeout, f'the answer of {name}')
+        return future.result()
+
+    def spin_until(self, predicate: Callable[[], bool], timeout: float, what: str) -> None:
+        """Spin ``node`` until ``predicate()``; RuntimeError naming ``what`` after ``timeout``."""
+        end = time.monotonic() + timeout
+        while not predicate():
+            if time.monotonic() > end:
+                raise RuntimeError(f'{what} not seen in {timeout} s')
+            self.spin_once(0.05)
+
+    def kill(self, name: str) -> None:
+        """Kill process ``name`` outright (SIGKILL), as a crash would; its log is kept."""
+        proc = self._procs.pop(name)
+        proc.kill()
+        proc.wait()
+
+    def start(self, name: str) -> None:
+        """Start process ``name`` again (after :meth:`kill`), appending to its log."""
+        self._procs[name] = subprocess.Popen(self._commands[name], env=self._env,
+                                             stdout=self._log_files[name],
+                                             stderr=subprocess.STDOUT)
+
+    def stop_processes(self) -> None:
+        """Send SIGINT to both processes, wait for them and keep their logs."""
+        if not self._procs:
+            return
+        for p in self._procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for p in self._procs.values():
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+        for name, f in self._log_files.items():
+            f.seek(0)
+            self.logs[name] = f.read()
+            f.close()
+        self._procs = {}
+
+    def __exit__(self, *exc) -> None:
+        import rclpy
+        self.stop_processes()
+        self._executor.shutdown()
+        self.node.destroy_node()
+        rclpy.shutdown(context=self._context)
+        self.release()
+
+    def release(self) -> None:
+        """Give the reserved ROS_DOMAIN_ID back (also done on exit)."""
+        if self._domain is not None:
+            self._domain.__exit__(None, None, None)
+            self._domain = None
+
+
+def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
+                    sim_params: Mapping[str, object] | None = None,
+                    controller_params: Mapping[str, object] | None = None,
+                    domain_id: int | None = None, wall_timeout: float = 600.0,
+                    log_dir: str | None = None,
+                    relay_params: Mapping[str, object] | None = None,
+                    events: Sequence[tuple[float, Callable[['ClosedLoop'], None]]] = (),
+                    ) -> RunResult:
+    """
+    Run simulator and controller in lockstep for ``duration`` s of simulated time.
+
+    ``sim_params`` and ``controller_params`` override the installed config YAMLs;
+    ``relay_params`` puts the fault-injection relay between them; ``events`` are
+    ``(t, action)`` pairs: the simulator pauses before its state stamped ``t`` s (the run
+    starts at 0; the simulator's ``pause_at``, so exactly at that step), ``action(loop)``
+    runs (kill a process, call a service with :meth:`ClosedLoop.call`...), then the
+    simulator resumes: the run is the same every time. Raises RuntimeError (with the
+    processes' logs) when a process dies or the run does not reach ``duration`` within
+    ``wall_timeout`` s.
+    """
+    from rclpy.parameter import Parameter
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+    from rcl_interfaces.srv import GetParameters, SetParameters
+    from std_msgs.msg import Bool
+    from std_srvs.srv import Trigger
+    from tde_msgs.msg import ControllerState, GroundTruth
+
+    n_max = int(duration * 500.0 * 1.1) + 1000
+    n_joints = 3
+    rows = {'t': np.zeros(n_max), 'qd': np.zeros((n_max, n_joints)),
+            'e': np.zeros((n_max, n_joints)), 's': np.zeros((n_max, n_joints)),
+            'tau': np.zeros((n_max, n_joints)), 'ct': np.zeros(n_max)}
+    truth: dict[int, tuple] = {}
+    faults: list[float] = []
+    holds: list[float] = []
+    pending = sorted(events, key=lambda e: e[0])
+    sim_params = dict(sim_params or {})
+    if pending:
+        if sim_params.get('mode', 'lockstep') != 'lockstep':
+            raise ValueError('events need the simulator in lockstep (they pause it)')
+        sim_params['pause_at'] = float(pending[0][0])
+    paused = [False]
+    last_state_ns = [-1]   # the newest controller state's stamp, whatever its status
+    count = [0]
+    names: list[str] = []
+    first_wall = [0.0]
+    last_wall = [0.0]
+
+    def on_state(msg: ControllerState) -> None:
+        last_state_ns[0] = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        if msg.status in (ControllerState.STATUS_FAULT, ControllerState.STATUS_HOLDING):
+            (faults if msg.status == ControllerState.STATUS_FAULT else holds).append(
+                msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec)
+        if msg.status != ControllerState.STATUS_RUNNING or count[0] >= n_max:
+            return
+        i = count[0]
+        if i == 0:
+            first_wall[0] = time.monotonic()
+            names.extend(msg.joint_names)
+        last_wall[0] = time.monotonic()
+        rows['t'][i] = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        rows['qd'][i] = msg.position_desired
+        rows['e'][i] = msg.position_error
+        rows['s'][i] = msg.sliding_variable
+        rows['tau'][i] = msg.effort
+        rows['ct'][i] = msg.compute_time
+        count[0] = i + 1
+
+    def on_truth(msg: GroundTruth) -> None:
+        ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        truth[ns] = (tuple(msg.position), msg.stability_measure, tuple(msg.applied_effort))
+
+    def on_paused(msg: Bool) -> None:
+        paused[0] = msg.data
+
+    def settle(pause_at: float) -> None:
+        """Wait for the outputs of the step before the pause: recorded the same every run."""
+        rate = loop.call(GetParameters, '/puma_sim/get_parameters',
+                         GetParameters.Request(names=['rate'])).values[0].double_value
+        period_ns = round(1e9 / rate)
+        previous = (-(-round(pause_at * 1e9) // period_ns) - 1) * period_ns
+        loop.spin_until(lambda: previous in truth and last_state_ns[0] >= previous, 10.0,
+                        f'the controller state and ground truth of {previous * 1e-9} s')
+
+    def done() -> bool:
+        if paused[0] and pending:
+            # The simulator holds the event's state: act, arm the next pause, go on.
+            paused[0] = False
+            t_event, action = pending.pop(0)
+            settle(t_event)
+            action(loop)
+            if pending:
+                pause_at = Parameter('pause_at', value=float(pending[0][0]))
+                result = loop.call(SetParameters, '/puma_sim/set_parameters',
+                                   SetParameters.Request(parameters=[pause_at.to_parameter_msg()]))
+                if not result.results[0].successful:
+                    raise RuntimeError(f'pause_at refused: {result.results[0].reason}')
+            result = loop.call(Trigger, '/puma_sim/resume', Trigger.Request())
+            if not result.success:
+                raise RuntimeError(f'/puma_sim/resume refused: {result.message}')
+        if not count[0]:
+            return False
+        return rows['t'][count[0] - 1] - rows['t'][0] >= duration - 1e-9
+
+    loop = ClosedLoop(law, sim_params=sim_params, controller_params=controller_params,
+                      domain_id=domain_id, log_dir=log_dir, relay_params=relay_params)
+    with loop:
+        qos = QoSProfile(depth=2000, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        subs = [loop.node.create_subscription(ControllerState, '/tde_fuzzy_controller/state',
+                                              on_state, qos),
+                loop.node.create_subscription(GroundTruth, '/puma_sim/ground_truth',
+                                              on_truth, qos)]
+        loop.node.create_subscription(Bool, '/puma_sim/paused', on_paused,
+                                      QoSProfile(depth=1,
+                                                 durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        loop.run(done, lambda: all(s.get_publisher_count() > 0 for s in subs), wall_timeout,
+                 f'{duration} s of sim time')
+    n = count[0]
+    t = rows['t'][:n]
+    true_err = np.full((n, n_joints), np.nan)
+    stab = np.full(n, np.nan)
+    for i in range(n):
+        ns = int(round(t[i] * 1e9))
+        if ns in truth:
+            q_true, stab[i], _ = truth[ns]
+            true_err[i] = rows['qd'][i] - np.asarray(q_true)
+    # Every torque the simulator applied, in stamp order (also the steps the relay answered).
+    applied = np.array([truth[k][2] for k in sorted(truth)]).reshape(-1, n_joints)
+    return RunResult(law=law, joint_names=names, t=t, position_desired=rows['qd'][:n],
+                     position_error=rows['e'][:n], sliding_variable=rows['s'][:n],
+                     effort=rows['tau'][:n], compute_time=rows['ct'][:n],
+                     true_error=true_err, stability_measure=stab,
+                     wall_time=last_wall[0] - first_wall[0],
+                     startup_time=first_wall[0] - loop.started_wall, logs=loop.logs,
+                     fault_stamps=np.array(faults), hold_stamps=np.array(holds),
+                     applied_effort=applied)

@@ -1,0 +1,179 @@
+"""
+Time-delay-estimation control laws, ROS-free.
+
+Every law of the paper has the form of eq. (17)::
+
+    tau = [tau(t-L) - Mbar ddq(t-L)]            TDE part: cancels the unknown dynamics
+        + Mbar (ddq_d + KD de + KP e)           injection of the desired error dynamics
+        + Mbar K c(s)                           compensator on the integral sliding variable
+
+and the laws differ only in the compensator c. Plain TDC (Hsia, eq. 9) has c = 0. The
+controller sees only joint positions, its own past torques and its parameters: no model.
+
+Measured signals come from the position samples alone: dq by a backward difference and the
+past acceleration ddq(t-L) by eq. (18), the central second difference, written for unequal
+sample intervals so that a late sample does not corrupt the estimate.
+
+Saturation: the torque is clipped to the effort limits, and the TDE remembers the clipped
+torque, so its part does not wind up. The one integrator, integral(e) in s, is protected by
+conditional integration while saturated (:class:`~.signals.MeasuredSignals`, ``anti_windup``
+of :class:`LawSetup`, on by default).
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from tde_fuzzy_controller.core.compensators import Compensator, make_compensator
+from tde_fuzzy_controller.core.config import BASELINES, ControllerConfig
+from tde_fuzzy_controller.fuzzy.fis import MamdaniFis
+from tde_fuzzy_controller.core.signals import ControllerOutputs
+
+__all__ = ['LawSetup', 'TdeController']
+
+
+class LawSetup:
+    """
+    Everything a control step reads, derived once from a validated configuration.
+
+    Building it validates the configuration and builds the compensator (the FIS tables for
+    ``tde_fuzzy``), so it is done off the control path; the controller then picks the new
+    setup up at its next step, in one assignment.
+
+    ``anti_windup``: integral(e) of s is not integrated on a joint whose previous torque was
+    clipped when that would push further into saturation (see
+    :class:`~.signals.MeasuredSignals`); False: plain integration, as the paper writes s.
+    """
+
+    def __init__(self, config: ControllerConfig, anti_windup: bool = True):
+        config.validate()
+        self.config = config
+        self.anti_windup = bool(anti_windup)
+        self.kp = np.array(config.kp, dtype=float)
+        self.kd = np.array(config.kd, dtype=float)
+        self.m_bar = np.array(config.m_bar, dtype=float)
+        self.m_bar_k = self.m_bar * np.array(config.k, dtype=float)
+        self.limits = np.array(config.effort_limits, dtype=float)
+        self.neg_limits = -self.limits
+        # The FIS is built (and its stability condition checked) whatever the law, so that
+        # every accepted configuration holds a valid FIS and a switch to tde_fuzzy is cheap.
+        try:
+            self.fis = MamdaniFis(config.fis)
+        except ValueError as err:
+            text = str(err)
+            raise ValueError(text if text.startswith('fis') else f'fis: {text}') from None
+        # A baseline runs instead of the TDE controller; the TDE setup then carries no
+        # compensator (the node keeps it ready for a switch back).
+        law = 'tdc' if config.law in BASELINES else config.law
+        self.compensator: Compensator = make_compensator(law, config.gamma, self.fis)
+        self.switch_time = float(config.law_switch_time)
+
+
+class TdeController(ControllerOutputs):
+    """
+    Stateful TDE controller: build once, ``reset`` at activation, then ``step``.
+
+    After each step the parts of the torque and the signals behind them are available as
+    attributes (arrays of one value per joint, overwritten in place by the next step):
+    ``e``, ``de`` (rad, rad/s), ``dq``, ``ddq_prev`` (rad/s, rad/s^2), ``s`` (rad/s),
+    ``tde``, ``injection``, ``compensator``, ``effort_unsaturated``, ``effort`` (N m) and
+    ``saturated`` (bool).
+
+    Changing the setup while running is bumpless: s depends on the errors (and, with
+    anti-windup, on which joints were saturated), not on the law, so it simply continues;
+    the compensator torque Mbar K c(s) is cross-faded linearly from the old setup's to the
+    new one's over ``law_switch_time`` seconds, and the TDE and injection parts are
+    continuous anyway.
+    """
+
+    def __init__(self, config: ControllerConfig | LawSetup):
+        setup = config if isinstance(config, LawSetup) else LawSetup(config)
+        n = setup.config.n
+        self.setup = setup           # the node swaps in a new LawSetup here
+        self._active = setup         # the setup the last step used
+        self._fade_from: LawSetup | None = None
+        self._fade_elapsed = 0.0
+        self._tau1 = np.zeros(n)     # torque commanded at t - L
+        # dq, ddq(t-L) (eq. 18), e, de, s and the torque parts: the common output arrays.
+        ControllerOutputs.__init__(self, n)
+        self._c = np.zeros(n)
+        self._c_old = np.zeros(n)
+        self._excess = np.zeros(n)   # effort_unsaturated - effort of the last step, N m
+
+    @property
+    def config(self) -> ControllerConfig:
+        """Return the configuration of the current setup."""
+        return self.setup.config
+
+    def reset(self, q0: Sequence[float], tau0: Sequence[float] | None = None,
+              dq0: Sequence[float] | None = None, period: float = 0.0) -> None:
+        """
+        Activate at ``q0`` (rad) with ``tau0`` (N m) as the torque of t - L.
+
+        Without ``dq0`` the arm is assumed at rest: the position history is filled with
+        ``q0``, so the first velocity and past acceleration are zero; with ``dq0`` (rad/s,
+        e.g. the velocity the robot reports) and the sample ``period`` the history moves
+        at that velocity (see :meth:`MeasuredSignals.reset`). ``tau0`` seeds the TDE: the
+        torque that acts on the arm there (for example the effort the robot reports) makes
+        the first TDE estimate exact; zero makes the arm sag under gravity until the TDE
+        catches up.
+        """
+        self._signals.reset(q0, dq0, period)
+        self._excess[:] = 0.0
+        self._tau1[:] = 0.0 if tau0 is None else tau0
+        self._active = self.setup
+        self._fade_from = None
+
+    def step(self, q: np.ndarray, dt: float, q_d: np.ndarray, dq_d: np.ndarray,
+             ddq_d: np.ndarray) -> np.ndarray:
+        """
+        Compute the torque for the sample ``q`` (rad) taken ``dt`` s after the previous one.
+
+        ``q_d``, ``dq_d``, ``ddq_d`` are the reference at this sample. Returns ``effort``
+        (N m, clipped to the effort limits); the array is owned by the controller.
+        """
+        setup = self.setup  # read once: the whole step uses one consistent setup
+        if setup is not self._active:
+            self._fade_from = self._active
+            self._fade_elapsed = 0.0
+            self._active = setup
+        kp = setup.kp
+        kd = setup.kd
+        m_bar = setup.m_bar
+        self._signals.update(q, dt, q_d, dq_d, kp, kd,
+                             self._excess if setup.anti_windup else None)
+
+        np.multiply(m_bar, self.ddq_prev, out=self.tde)
+        np.subtract(self._tau1, self.tde, out=self.tde)
+        self.injection[:] = m_bar * (ddq_d + kd * self.de + kp * self.e)
+        self._compensate(setup, dt)
+        np.add(self.tde, self.injection, out=self.effort_unsaturated)
+        self.effort_unsaturated += self.compensator
+
+        np.clip(self.effort_unsaturated, setup.neg_limits, setup.limits, out=self.effort)
+        np.not_equal(self.effort, self.effort_unsaturated, out=self.saturated)
+        np.subtract(self.effort_unsaturated, self.effort, out=self._excess)
+
+        # The TDE needs the torque that really acted, so it remembers the clipped one.
+        self._tau1[:] = self.effort
+        return self.effort
+
+    def _compensate(self, setup: LawSetup, dt: float) -> None:
+        """Write Mbar K c(s) into ``self.compensator``, cross-faded after a setup change."""
+        setup.compensator.evaluate(self.s, self._c)
+        np.multiply(setup.m_bar_k, self._c, out=self.compensator)
+        old = self._fade_from
+        if old is None:
+            return
+        self._fade_elapsed += dt
+        alpha = self._fade_elapsed / setup.switch_time if setup.switch_time > 0.0 else 1.0
+        if alpha >= 1.0:
+            self._fade_from = None
+            return
+        old.compensator.evaluate(self.s, self._c_old)
+        self._c_old *= old.m_bar_k
+        self.compensator *= alpha
+        self._c_old *= 1.0 - alpha
+        self.compensator += self._c_old

@@ -1,0 +1,1 @@
+"""The ROS layer of the controller: its parameters and the node (rclpy, message packages)."""

@@ -1,0 +1,437 @@
+"""
+ROS 2 node ``tde_fuzzy_controller``: JointState in, effort commands out, at 500 Hz.
+
+The node only converts messages and parameters to calls of the ROS-free core
+(:mod:`.laws`, :mod:`.trajectory`, :mod:`.fis`) and back. Each JointState that is new and at
+least one control period after the last one processed triggers one control step; a faster
+stream is decimated. The step is event-driven, so in lockstep with the simulator the loop runs
+as fast as the two processes can answer each other.
+
+Threads: like ros2_control's controller manager, the control path runs apart from parameter
+handling. The node ``tde_fuzzy_controller`` owns the parameters; its subscriptions and
+publishers live on a companion node ``tde_fuzzy_controller_control``, spun by its own executor
+in its own thread. A parameter change is validated and its FIS tables are built in the
+parameter thread while the control thread goes on with the old settings; the new settings are
+then swapped in as one object, which the next control step picks up.
+
+Input supervision (:mod:`.supervisor`, where the checks are listed): every JointState is
+checked (names, lengths, stamps, finite and physically possible positions). A rejected one
+is answered by HOLDING the last valid torque, for at most ``hold_steps`` in a row; then the
+controller is in FAULT: it publishes the safe torque (``fault_effort``: zero, or the last
+valid torque), status FAULT with the reason in ``~/state``, and logs the reason (throttled).
+A held sample is reported with status HOLDING (its law step did not run), with a reason
+starting "holding the last valid torque (k/hold_steps)"; the controller stays active through
+a hold.
+A watchdog timer of the control node (100 Hz) enters FAULT when no valid state came for
+``state_timeout`` s of wall time and repeats the safe torque while none arrives. FAULT ends
+with ``auto_recover`` after ``recovery_samples`` consistent samples, or by the ``~/reset``
+service (std_srvs/Trigger; the request is handed to the control thread, which re-activates
+at the next valid sample). Before the first valid sample nothing is commanded.
+
+Re-activation is the first activation again: the law is reset with tau(t-L) seeded from the
+JointState effort (``initial_effort: joint_state``, if present and finite; else the last
+published torque; ``initial_effort: zero``: zero), and the reference restarts at rest from
+the current position; the history starts at the reported velocity (at rest if none). Bound:
+for the TDE laws the first torque after it equals the seed for an arm at rest (e = de = 0,
+ddq(t-L) = 0, s = 0) and seed - Mbar KD dq0 for one moving at dq0, so the command jumps by
+at most |seed - last published torque| + Mbar KD |dq0|; pid starts from the seed too
+(within its i_clamp), ctc from its model's holding torque.
+
+Output: every published torque is finite and within ``effort_limits``: the command is clipped
+into the message as the last operation before publishing, and a non-finite torque of the
+law is never sent (FAULT instead).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import threading
+import time
+
+import numpy as np
+from tde_ros_utils.spin import make_executor, run_node
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
+from tde_msgs.msg import ControllerState
+
+from tde_fuzzy_controller.fuzzy.fis import FisConfig
+from tde_fuzzy_controller.fuzzy.fis_io import read_fis
+from tde_fuzzy_controller.core.laws import TdeController
+from tde_fuzzy_controller.ros.parameters import (build_settings, FIS_FILE, fis_parameters,
+                                                 PARAMETERS, Settings)
+from tde_fuzzy_controller.core.supervisor import RUNNING, Supervisor, Verdict, WATCHDOG_PERIOD
+from tde_fuzzy_controller.core.trajectory import QuinticProfile
+
+__all__ = ['TdeFuzzyControllerNode', 'main']
+
+
+#: s of wall time: a repeated stamp is answered again only this long after our last answer.
+REPEAT_GUARD = 0.2
+
+
+class TdeFuzzyControllerNode(Node):
+    """Thin ROS wrapper around :class:`~tde_fuzzy_controller.core.laws.TdeController`."""
+
+    def __init__(self, **kwargs):
+        super().__init__('tde_fuzzy_controller', **kwargs)
+        for name, spec in PARAMETERS.items():
+            self.declare_parameter(name, spec.default, ParameterDescriptor(
+                description=spec.description, additional_constraints=spec.constraints,
+                read_only=spec.read_only))
+        self._declare_fis_parameters()
+        self._settings: Settings = build_settings(self._values())  # raises on a bad YAML
+        config = self._settings.config
+        self._tde = TdeController(self._settings.setup)
+        # The controller that runs: the TDE controller, or a baseline (law pid or ctc).
+        self._core = self._settings.baseline or self._tde
+        self._profile: QuinticProfile | None = None
+        n = config.n
+        self._sup = Supervisor(config.joints)   # input checks, hold, FAULT, watchdog
+        self._q = self._sup.q
+        self._q_d = np.zeros(n)
+        self._dq_d = np.zeros(n)
+        self._ddq_d = np.zeros(n)
+        self._t0 = 0.0
+        self._stamp = None            # stamp of the last joint state received
+        self._switched = False
+        self.steps = 0
+        self.activations = 0
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        # Re-arm by hand; runs in the parameter thread, hands a request to the control thread.
+        self._reset_srv = self.create_service(Trigger, '~/reset', self._on_reset)
+
+        # The control path: its own node, executor and thread.
+        # A node-name remap of the process (`ros2 run ... -r __node:=x`, or a launch file's
+        # `name=`) applies to every node in it; this local one, which rcl applies first,
+        # keeps the companion's own name (x_control) instead of a second node named x.
+        control_name = f'{self.get_name()}_control'
+        self._control = rclpy.create_node(control_name, namespace=self.get_namespace(),
+                                          context=self.context,
+                                          start_parameter_services=False,
+                                          cli_args=['--ros-args', '-r',
+                                                    f'__node:={control_name}'])
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        self._cmd_pub = self._control.create_publisher(
+            Float64MultiArray, 'effort_controller/commands', qos)
+        # Diagnostics keep their last 100 messages for late-joining readers (a recorder).
+        self._state_pub = self._control.create_publisher(
+            ControllerState, f'{self.get_fully_qualified_name()}/state',
+            QoSProfile(depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        self._sub = self._control.create_subscription(
+            JointState, 'joint_states', self._on_joint_state, qos)
+        # The command of a control step is clipped straight into the message's own buffer
+        # (cheaper than the data setter); it holds the last valid torque while holding.
+        self._cmd = Float64MultiArray()
+        self._cmd.data = [0.0] * n
+        self._cmd_view = np.frombuffer(self._cmd.data, dtype=np.float64)
+        self._zero_cmd = Float64MultiArray()
+        self._zero_cmd.data = [0.0] * n
+        self._last_cmd: Float64MultiArray | None = None   # the message published last
+        self._last_cmd_wall = -math.inf   # perf_counter time of that publication
+        self._state = ControllerState()
+        self._state.joint_names = list(config.joints)
+        self._watchdog = self._control.create_timer(WATCHDOG_PERIOD, self._on_watchdog)
+        self._executor = make_executor(self.get_parameter('executor').value, self.context)
+        self._executor.add_node(self._control)
+        self._spinning = True
+        self._thread = threading.Thread(target=self._spin_control, name='control',
+                                        daemon=True)
+        self._thread.start()
+        self.get_logger().info(
+            f'law={config.law} joints={list(config.joints)} rate={1.0 / self._settings.period} '
+            'Hz; waiting for joint_states')
+
+    def _spin_control(self) -> None:
+        # spin_once in a loop: rclpy 7.1's EventsExecutor.spin() dispatched nothing here
+        # (measured); the bounded wait lets destroy_node() stop the thread.
+        try:
+            while self._spinning and self.context.ok():
+                self._executor.spin_once(timeout_sec=0.1)
+        except ExternalShutdownException:
+            pass
+
+    def destroy_node(self):
+        """Stop the control thread, then destroy both nodes."""
+        self._spinning = False
+        self._thread.join(timeout=2.0)
+        self._executor.shutdown()
+        self._control.destroy_node()
+        close = getattr(self._settings.baseline, 'close', None)
+        if close is not None:
+            close()
+        return super().destroy_node()
+
+    # -- parameters -------------------------------------------------------------------------
+
+    def _declare_fis_parameters(self) -> None:
+        """
+        Declare the ``fis.*`` parameters: the paper's FIS, or the file ``fis.file`` names.
+
+        A file given at start-up defines the FIS, set names included, and wins over any
+        ``fis.*`` value of the params YAML (logged).
+        """
+        path = self.declare_parameter(FIS_FILE, '', ParameterDescriptor(
+            description='MATLAB .fis file to load into the fis.* parameters (at start-up, or '
+                        'later with the same set names); empty: the parameters as given.'
+        )).value
+        fis = read_fis(path) if path else FisConfig.paper()
+        paper_sets = fis_parameters(FisConfig.paper())
+        for kind in ('input', 'output'):
+            list_name = f'fis.{kind}_sets'
+            value, description, read_only = fis_parameters(fis)[list_name]
+            names = self.declare_parameter(list_name, value, ParameterDescriptor(
+                description=description, read_only=read_only), ignore_override=bool(path)).value
+            for set_name in names:
+                name = f'fis.{kind}.{set_name}'
+                known = fis_parameters(fis).get(name) or paper_sets.get(name)
+                default = known[0] if known else Parameter.Type.DOUBLE_ARRAY
+                self.declare_parameter(name, default, ParameterDescriptor(
+                    description=f'{kind.capitalize()} set {set_name}: 3 points (triangle) or '
+                                '4 (trapezoid).'), ignore_override=bool(path))
+        for name, (value, description, read_only) in fis_parameters(fis).items():
+            if not self.has_parameter(name):
+                self.declare_parameter(name, value, ParameterDescriptor(
+                    description=description, read_only=read_only), ignore_override=bool(path))
+        if path:
+            self.get_logger().info(f'FIS loaded from {path} (fis.* values of the YAML ignored)')
+
+    def _values(self, changes=()) -> dict:
+        """Return the current parameter values, with ``changes`` applied."""
+        values = {name: p.value for name, p in self._parameters.items()}
+        for p in changes:
+            values[p.name] = p.value
+        return values
+
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        values = self._values(params)
+        try:
+            if any(p.name == FIS_FILE for p in params) and values[FIS_FILE]:
+                values.update(self._file_values(values[FIS_FILE], values))
+            settings = build_settings(values, self._settings)
+        except (ValueError, TypeError, OSError) as err:
+            return SetParametersResult(successful=False, reason=str(err))
+        self._settings = settings  # one assignment; the control thread picks it up
+        if any(p.name.startswith('trajectory.') for p in params) and \
+                self._sup.mode == RUNNING:
+            self.get_logger().info('trajectory changed: applies at the next activation')
+        if any(p.name == FIS_FILE for p in params) and values[FIS_FILE]:
+            self._mirror_fis_file(values)
+        return SetParametersResult(successful=True)
+
+    def _file_values(self, path: str, current: dict) -> dict:
+        """Return the fis.* values of a .fis file whose sets match the running FIS."""
+        from_file = {name: v[0] for name, v in fis_parameters(read_fis(path)).items()}
+        for list_name in ('fis.input_sets', 'fis.output_sets'):
+            if list(from_file[list_name]) != list(current[list_name]):
+                raise ValueError(
+                    f'{FIS_FILE}: {path} has {list_name} {list(from_file[list_name])}, the '
+                    f'running FIS {list(current[list_name])}; set names are fixed at '
+                    'start-up (restart the node with fis.file to change them)')
+        return from_file
+
+    def _mirror_fis_file(self, values: dict) -> None:
+        """Show the loaded file's values in the fis.* parameters, once this call returns."""
+        changed = [Parameter(name, value=values[name]) for name in values
+                   if name.startswith('fis.') and name != FIS_FILE and
+                   not name.endswith('_sets')]
+
+        def mirror():
+            timer.cancel()
+            self.destroy_timer(timer)
+            self.set_parameters(changed)
+        timer = self.create_timer(0.001, mirror)
+
+    # -- control path -----------------------------------------------------------------------
+
+    @property
+    def rejected(self) -> int:
+        """Return the number of joint states rejected so far."""
+        return self._sup.rejected
+
+    def _on_joint_state(self, msg: JointState) -> None:
+        wall = time.perf_counter()   # steady: the watchdog's clock too
+        settings = self._settings  # read once: one step, one consistent set of parameters
+        if settings.setup is not self._tde.setup:
+            self._tde.setup = settings.setup
+        core = settings.baseline or self._tde
+        if core is not self._core:
+            # Another controller family: it starts from the current state and the last
+            # torque; the reference goes on.
+            self._core = core
+            self._switched = True
+        stamp = msg.header.stamp
+        self._stamp = stamp
+        t = stamp.sec + 1e-9 * stamp.nanosec
+        sup = self._sup
+        verdict = sup.check(msg.name, msg.position, msg.velocity, msg.effort, t, wall,
+                            settings.supervision, settings.period)
+        if verdict == Verdict.STEP:
+            if self._switched:
+                self._core.reset(self._q, self._cmd_view.copy())
+                self._switched = False
+                self.get_logger().info(f'now running {settings.config.law}')
+        elif verdict == Verdict.ACTIVATE:
+            self._activate(msg, t, settings)
+        else:
+            self._off_nominal(verdict, msg, wall, settings)
+            return
+        self._profile.sample(t - self._t0, self._q_d, self._dq_d, self._ddq_d)
+        dt = sup.dt
+        effort = self._core.step(self._q, dt, self._q_d, self._dq_d, self._ddq_d)
+        if not np.isfinite(effort).all():  # defensive: never send a non-finite torque
+            self._non_finite(wall, settings)
+            return
+        # The last operation before publishing: clip to the limits, into the message.
+        np.clip(effort, settings.setup.neg_limits, settings.setup.limits, out=self._cmd_view)
+        compute_time = time.perf_counter() - wall  # input check to command ready, no DDS
+        self._send(self._cmd, wall)
+        self.steps += 1
+        self._publish_state(stamp, dt, ControllerState.STATUS_RUNNING, '', compute_time,
+                            settings.config.law, self._cmd)
+
+    def _activate(self, msg: JointState, t: float, settings: Settings) -> None:
+        """(Re-)activate: reset the law with the seed torque, restart the reference here."""
+        tau0 = None
+        source = 'zero'
+        if settings.initial_effort == 'joint_state':
+            effort = self._reported(msg.effort)
+            if effort is not None:
+                tau0 = np.clip(effort, settings.setup.neg_limits, settings.setup.limits)
+                source = 'joint_states effort'
+            if tau0 is None and self._last_cmd is not None:
+                tau0 = np.array(self._last_cmd.data)
+                source = 'the last published torque'
+        # The reported velocity, if any, starts the history moving (a re-activation of a
+        # moving arm must not see a phantom acceleration); none: the arm is taken at rest.
+        self._core.reset(self._q, tau0, self._reported(msg.velocity), settings.period)
+        self._profile = QuinticProfile(settings.config.trajectory, self._q)
+        self._t0 = t
+        self._switched = False
+        what = 're-activated' if self.activations else 'activated'
+        self.activations += 1
+        self.get_logger().info(
+            f'{what} at t={t:.3f} s, q0={np.round(np.degrees(self._q), 4).tolist()} deg, '
+            f'tau(t-L) seeded from {source}', throttle_duration_sec=1.0)
+
+    def _send(self, cmd: Float64MultiArray, when: float) -> None:
+        """Publish ``cmd``; remember it and when (perf_counter) for the repeat guard."""
+        self._cmd_pub.publish(cmd)
+        self._last_cmd = cmd
+        self._last_cmd_wall = when
+
+    def _reported(self, values) -> np.ndarray | None:
+        """Return a JointState array (effort, velocity) of our joints; None if absent/NaN."""
+        if not len(values):   # the supervisor checked: one per name, or none
+            return None
+        out = np.take(values, self._sup.index)
+        return out if np.isfinite(out).all() else None
+
+    def _safe_cmd(self, settings: Settings) -> Float64MultiArray:
+        """Return the command of FAULT: zeros, or the last valid torque (held)."""
+        return self._zero_cmd if settings.supervision.fault_effort == 'zero' else self._cmd
+
+    def _off_nominal(self, verdict: int, msg: JointState, wall: float,
+                     settings: Settings) -> None:
+        """Answer a joint state that is repeated, decimated, rejected, or comes in FAULT."""
+        if verdict == Verdict.REPEAT:
+            # The same sample again: a lockstep simulator re-sends when our answer was
+            # lost. Answer again with the same command; the state is not processed twice.
+            # A copy that arrives within REPEAT_GUARD of our answer is not such a re-send
+            # (the simulator waits 1 s of silence first) but a queued duplicate, e.g. of the
+            # re-sends a restarting controller finds waiting: a second answer to it would
+            # step the simulator twice and delay every later command by one period.
+            if self._last_cmd is not None and wall - self._last_cmd_wall >= REPEAT_GUARD:
+                self._send(self._last_cmd, wall)
+            return
+        if verdict == Verdict.SKIP:
+            return  # decimate a faster stream to the control rate
+        sup = self._sup
+        law = settings.config.law
+        if verdict == Verdict.IGNORE:
+            self.get_logger().warn(f'state rejected: {sup.reason}', throttle_duration_sec=1.0)
+            self._publish_state(msg.header.stamp, 0.0, ControllerState.STATUS_WAITING,
+                                sup.reason, time.perf_counter() - wall, law, None)
+            return
+        if verdict != Verdict.HOLD:
+            self._fault(msg.header.stamp, sup.since_valid, time.perf_counter() - wall,
+                        settings)
+            return
+        self.get_logger().warn(f'state rejected, {sup.reason}', throttle_duration_sec=1.0)
+        cmd = self._cmd   # untouched since the last valid step: the last valid torque
+        compute_time = time.perf_counter() - wall
+        self._send(cmd, time.perf_counter())
+        self._publish_state(msg.header.stamp, sup.since_valid, ControllerState.STATUS_HOLDING,
+                            sup.reason, compute_time, law, cmd)
+
+    def _fault(self, stamp, dt: float, compute_time: float, settings: Settings) -> None:
+        """In FAULT: log the reason, send the safe torque, publish the FAULT state."""
+        reason = self._sup.reason
+        self.get_logger().error(reason, throttle_duration_sec=1.0)
+        cmd = self._safe_cmd(settings)
+        self._send(cmd, time.perf_counter())
+        self._publish_state(stamp, dt, ControllerState.STATUS_FAULT, reason, compute_time,
+                            settings.config.law, cmd)
+
+    def _non_finite(self, wall: float, settings: Settings) -> None:
+        """Enter FAULT and send the safe torque: the law computed a non-finite torque."""
+        self._sup.fail('non-finite torque computed', settings.supervision)
+        self._fault(self._stamp, self._sup.dt, time.perf_counter() - wall, settings)
+
+    def _on_watchdog(self) -> None:
+        """Timer of the control thread: FAULT and the safe torque while no state arrives."""
+        settings = self._settings
+        if self._sup.watchdog(time.perf_counter(), settings.supervision):
+            self._fault(self._stamp, 0.0, 0.0, settings)
+
+    def _on_reset(self, request: Trigger.Request, response: Trigger.Response):
+        """``~/reset``: clear FAULT, re-activate at the next valid sample (control thread)."""
+        response.message = self._sup.request_rearm()
+        response.success = True
+        self.get_logger().info(f'reset: {response.message}')
+        return response
+
+    def _publish_state(self, stamp, dt: float, status: int, reason: str,
+                       compute_time: float, law: str, cmd: Float64MultiArray | None) -> None:
+        if not self._state_pub.get_subscription_count():
+            return  # nobody listens: ~30 us of the lockstep step saved (README, Performance)
+        core = self._core
+        st = self._state
+        if stamp is not None:
+            st.header.stamp = stamp
+        st.law = law
+        st.status = status
+        st.status_reason = reason
+        st.position_desired = self._q_d
+        st.velocity_desired = self._dq_d
+        st.acceleration_desired = self._ddq_d
+        st.position_measured = self._q
+        st.position_error = core.e
+        st.velocity_error = core.de
+        st.sliding_variable = core.s
+        st.tde_estimate = core.tde
+        st.injection = core.injection
+        st.compensator = core.compensator
+        st.effort_unsaturated = core.effort_unsaturated
+        st.effort = cmd.data if cmd is not None else []
+        st.saturated = core.saturated.tolist()
+        st.sample_interval = dt
+        st.compute_time = compute_time
+        self._state_pub.publish(st)
+
+
+def main(args=None) -> int:
+    """Run the controller node until shut down; return the exit code."""
+    # The parameter node is spun here; the control path has its own executor and thread.
+    return run_node(TdeFuzzyControllerNode, 'tde_fuzzy_controller', 'single_threaded', args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,8 @@
+"""The shared package imports none of the packages that use it."""
+
+from tde_ros_utils.package_imports import import_all_without
+
+
+def test_shared_code_imports_no_project_package():
+    assert import_all_without('tde_ros_utils', ('tde_fuzzy_controller', 'puma_sim_bridge',
+                                                'tde_experiments', 'tde_msgs')) >= 3
