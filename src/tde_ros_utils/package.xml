@@ -3,10 +3,12 @@
 <package format="3">
   <name>tde_ros_utils</name>
   <version>0.1.0</version>
-  <description>Executor choice and clean SIGINT/SIGTERM handling shared by the nodes of the TDE-Fuzzy workspace, and the package-dependency check of its packages.</description>
+  <description>Executor choice and clean SIGINT/SIGTERM handling shared by the nodes of the TDE-Fuzzy workspace, the interpreter of their parameter schemas (generate_parameter_library's YAML format), and the package-dependency check of its packages.</description>
   <maintainer email="dev@tde-fuzzy.example">TDE-Fuzzy developers</maintainer>
   <license>Apache-2.0</license>
   <!-- Exactly what the code imports (test_package_xml.py checks it). -->
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>rclpy</exec_depend>
 
   <test_depend>ament_flake8</test_depend>
