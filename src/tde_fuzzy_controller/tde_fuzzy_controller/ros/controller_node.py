@@ -50,9 +50,10 @@ import threading
 import time
 
 import numpy as np
+from tde_ros_utils.ros_parameters import declare_parameters, descriptor
 from tde_ros_utils.spin import make_executor, run_node
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -66,7 +67,7 @@ from tde_fuzzy_controller.fuzzy.fis import FisConfig
 from tde_fuzzy_controller.fuzzy.fis_io import read_fis
 from tde_fuzzy_controller.core.laws import TdeController
 from tde_fuzzy_controller.ros.parameters import (build_settings, FIS_FILE, fis_parameters,
-                                                 PARAMETERS, Settings)
+                                                 PARAMETERS, SCHEMA, Settings)
 from tde_fuzzy_controller.core.supervisor import RUNNING, Supervisor, Verdict, WATCHDOG_PERIOD
 from tde_fuzzy_controller.core.trajectory import QuinticProfile
 
@@ -82,10 +83,7 @@ class TdeFuzzyControllerNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('tde_fuzzy_controller', **kwargs)
-        for name, spec in PARAMETERS.items():
-            self.declare_parameter(name, spec.default, ParameterDescriptor(
-                description=spec.description, additional_constraints=spec.constraints,
-                read_only=spec.read_only))
+        declare_parameters(self, SCHEMA, PARAMETERS)
         self._declare_fis_parameters()
         self._settings: Settings = build_settings(self._values())  # raises on a bad YAML
         config = self._settings.config
@@ -178,28 +176,24 @@ class TdeFuzzyControllerNode(Node):
         A file given at start-up defines the FIS, set names included, and wins over any
         ``fis.*`` value of the params YAML (logged).
         """
-        path = self.declare_parameter(FIS_FILE, '', ParameterDescriptor(
-            description='MATLAB .fis file to load into the fis.* parameters (at start-up, or '
-                        'later with the same set names); empty: the parameters as given.'
-        )).value
+        path = self.declare_parameter(FIS_FILE, '', descriptor(SCHEMA.spec(FIS_FILE))).value
         fis = read_fis(path) if path else FisConfig.paper()
         paper_sets = fis_parameters(FisConfig.paper())
         for kind in ('input', 'output'):
             list_name = f'fis.{kind}_sets'
-            value, description, read_only = fis_parameters(fis)[list_name]
-            names = self.declare_parameter(list_name, value, ParameterDescriptor(
-                description=description, read_only=read_only), ignore_override=bool(path)).value
+            value = fis_parameters(fis)[list_name][0]
+            names = self.declare_parameter(list_name, value, descriptor(SCHEMA.spec(list_name)),
+                                           ignore_override=bool(path)).value
             for set_name in names:
                 name = f'fis.{kind}.{set_name}'
                 known = fis_parameters(fis).get(name) or paper_sets.get(name)
                 default = known[0] if known else Parameter.Type.DOUBLE_ARRAY
-                self.declare_parameter(name, default, ParameterDescriptor(
-                    description=f'{kind.capitalize()} set {set_name}: 3 points (triangle) or '
-                                '4 (trapezoid).'), ignore_override=bool(path))
-        for name, (value, description, read_only) in fis_parameters(fis).items():
+                self.declare_parameter(name, default, descriptor(SCHEMA.spec(name)),
+                                       ignore_override=bool(path))
+        for name, (value, _, _) in fis_parameters(fis).items():
             if not self.has_parameter(name):
-                self.declare_parameter(name, value, ParameterDescriptor(
-                    description=description, read_only=read_only), ignore_override=bool(path))
+                self.declare_parameter(name, value, descriptor(SCHEMA.spec(name)),
+                                       ignore_override=bool(path))
         if path:
             self.get_logger().info(f'FIS loaded from {path} (fis.* values of the YAML ignored)')
 
