@@ -20,3 +20,38 @@ def test_yaml_and_node_defaults_agree():
     assert set(params) == set(expected)
     for name, default in expected.items():
         assert params[name] == default, name
+
+
+def test_yaml_names_only_schema_parameters_with_values_it_accepts():
+    from tde_fuzzy_controller.ros.parameters import SCHEMA
+    with open(YAML) as f:
+        params = flatten_parameters(yaml.safe_load(f)['tde_fuzzy_controller']['ros__parameters'])
+    assert all(name in SCHEMA for name in params)
+    SCHEMA.validate(params)
+
+
+def test_schema_defaults_are_the_cores():
+    """The schema repeats the dataclass defaults (the core cannot read YAML): kept equal."""
+    from tde_fuzzy_controller.core.baselines import ComputedTorqueConfig, PidConfig
+    from tde_fuzzy_controller.core.config import ControllerConfig
+    from tde_fuzzy_controller.core.supervisor import SupervisorConfig
+    from tde_fuzzy_controller.ros.parameters import SCHEMA
+    defaults = SCHEMA.defaults()
+    core = ControllerConfig()
+    owners = {'': (core, SupervisorConfig()), 'pid': (PidConfig(),),
+              'ctc': (ComputedTorqueConfig(),), 'trajectory': (core.trajectory,)}
+    checked = 0
+    for name, value in defaults.items():
+        prefix, _, field = name.rpartition('.')
+        for owner in owners.get(prefix, ()):
+            if hasattr(owner, field):
+                expected = getattr(owner, field)
+                assert (list(expected) if isinstance(expected, tuple) else expected) == value, \
+                    name
+                checked += 1
+                break
+    # The node's own: control_rate, executor, initial_effort, anti_windup (LawSetup's).
+    assert checked == len(PARAMETERS) - 4
+    paper = {n: v[0] for n, v in fis_parameters(FisConfig.paper()).items()}
+    assert all(defaults[n] == paper[n] for n in paper if n in defaults)
+    assert all(n in SCHEMA for n in paper)
