@@ -51,7 +51,7 @@ import threading
 import time
 
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -62,52 +62,14 @@ from tde_msgs.msg import GroundTruth, RealtimeTiming
 from tde_msgs.srv import ResetSimulation
 
 from puma_sim_bridge.model import PumaModel, RobotParams
-from tde_ros_utils.spin import check_executor, run_node
+from tde_ros_utils.parameter_schema import load_schema
+from tde_ros_utils.ros_parameters import declare_parameters
+from tde_ros_utils.spin import run_node
 
 __all__ = ['PumaSimNode', 'main']
 
-_MODES = ('lockstep', 'realtime')
-_RUNTIME = ('payload_mass', 'pause_at')  # parameters ros2 param set can change while running
-_ROBOT_DESCRIPTIONS = {
-    'substep': 'Physics step, s; must divide the control period.',
-    'gravity': 'Gravitational acceleration, m/s^2.',
-    'payload_mass': 'Mass of the payload at the forearm tip, kg (0..10; may be changed '
-                    'while running: takes effect at the next step, state kept).',
-    'armature': 'Reflected rotor inertia Jm N^2 per joint, kg m^2.',
-    'viscous': 'Viscous friction per joint, N m s/rad.',
-    'coulomb': 'Coulomb (kinetic) friction per joint, N m.',
-    'stiction': 'Breakaway (static) friction per joint, N m; >= coulomb.',
-    'stribeck_velocity': 'Stribeck velocity, rad/s.',
-    'friction_enabled': 'Coulomb, Stribeck and stiction on (viscous friction stays).',
-    'effort_limits': 'Joint torque limits, N m: commands are clipped to them.',
-    'encoder_resolution': 'Joint position resolution, rad per count.',
-    'position_lower': 'Lower joint limits, rad.',
-    'position_upper': 'Upper joint limits, rad.',
-}
-_NODE_PARAMETERS = {
-    'mode': ('lockstep', 'lockstep (deterministic, as fast as possible) or realtime.'),
-    'rate': (500.0, 'Control rate, Hz: one joint state per period.'),
-    'initial_positions': ([0.0, 0.0, 0.0], 'Joint positions at start and reset, rad.'),
-    'm_bar': ([0.789, 0.713, 0.357],
-              'M-bar for the ground-truth stability measure ||I - M^-1 Mbar||, kg m^2.'),
-    'command_timeout': (0.01, 'realtime: a command older than this, s, means zero torque.'),
-    'lockstep_resend_timeout': (1.0, 'lockstep: re-send the state after this wall time, s, '
-                                     'without a command.'),
-    'hold_at_start': (True, 'Hold the arm at rest (brake) until the first command.'),
-    'autostart': (True, 'Start at once; false: wait for a call of ~/start (e.g. a recorder '
-                        'that must not miss the first state).'),
-    'executor': ('events', 'events (rclpy EventsExecutor, the measured fastest) or '
-                           'single_threaded.'),
-    'timing_period': (1.0, 'realtime: wall time between ~/timing messages, s (latency, late '
-                           'commands, publish intervals).'),
-    'pause_at': (0.0, 'lockstep: pause before publishing the first state stamped at or after '
-                      'this simulated time, s, until ~/resume; 0: never. May be set while '
-                      'running (not to a time already past).'),
-}
-
-
-def _as_param(value):
-    return list(value) if isinstance(value, tuple) else value
+#: Every parameter of the node: the robot's (RobotParams) and the node's own.
+_SCHEMA = load_schema('puma_sim_bridge', 'simulator_parameters.yaml')
 
 
 class _TimingWindow:
@@ -158,30 +120,11 @@ class PumaSimNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('puma_sim', **kwargs)
-        defaults = RobotParams()
-        for f in dataclasses.fields(RobotParams):
-            # The payload may change while running (a payload step); the rest is the robot.
-            self.declare_parameter(f.name, _as_param(getattr(defaults, f.name)),
-                                   ParameterDescriptor(description=_ROBOT_DESCRIPTIONS[f.name],
-                                                       read_only=f.name not in _RUNTIME))
-        for name, (default, description) in _NODE_PARAMETERS.items():
-            # pause_at: dynamic typing, so that ``pause_at 3`` works (_pause_target checks).
-            self.declare_parameter(name, default, ParameterDescriptor(
-                description=description, read_only=name not in _RUNTIME,
-                dynamic_typing=name == 'pause_at'))
-        values = {}
-        for f in dataclasses.fields(RobotParams):
-            v = self.get_parameter(f.name).value
-            values[f.name] = tuple(float(x) for x in v) if isinstance(v, (list, tuple)) \
-                else (v if isinstance(v, bool) else float(v))
-        params = RobotParams(**values)
-        params.validate()
-        p = {name: self.get_parameter(name).value for name in _NODE_PARAMETERS}
-        self.executor_kind = check_executor(p['executor'])
-        if p['mode'] not in _MODES:
-            raise ValueError(f'mode = {p["mode"]!r}: choose one of {", ".join(_MODES)}')
-        if not (math.isfinite(p['rate']) and p['rate'] > 0.0):
-            raise ValueError(f'rate = {p["rate"]}: must be > 0 Hz')
+        # The schema checks each value; RobotParams its cross-field rules (stiction).
+        p = declare_parameters(self, _SCHEMA)
+        _SCHEMA.validate(p)
+        params = RobotParams(**{f.name: p[f.name] for f in dataclasses.fields(RobotParams)})
+        self.executor_kind = p['executor']
         self._period = 1.0 / p['rate']
         self._n_sub = round(self._period / params.substep)
         if self._n_sub < 1 or abs(self._n_sub * params.substep - self._period) > 1e-12:
@@ -191,8 +134,6 @@ class PumaSimNode(Node):
         self._m_bar = tuple(float(x) for x in p['m_bar'])
         self._command_timeout = float(p['command_timeout'])
         self._timing_period = float(p['timing_period'])
-        if not (math.isfinite(self._timing_period) and self._timing_period > 0.0):
-            raise ValueError(f'timing_period = {self._timing_period}: must be > 0 s')
         self._resend_timeout = float(p['lockstep_resend_timeout'])
         self._hold_at_start = bool(p['hold_at_start'])
         self._pause_ns = self._pause_target(p['pause_at'], -1)  # None: no pause set
@@ -520,6 +461,10 @@ class PumaSimNode(Node):
         t.new_window(now)
 
     def _on_set_parameters(self, params) -> SetParametersResult:
+        # Types and ranges from the schema (use_sim_time is rclpy's, not ours).
+        why = _SCHEMA.reason({p.name: p.value for p in params}, strict=False)
+        if why:
+            return SetParametersResult(successful=False, reason=why)
         for p in params:
             if p.name == 'pause_at':
                 with self._lock:
@@ -531,14 +476,7 @@ class PumaSimNode(Node):
                 continue
             if p.name != 'payload_mass':
                 continue  # read-only ones never get here once declared
-            try:
-                mass = float(p.value)
-            except (TypeError, ValueError):
-                return SetParametersResult(successful=False,
-                                           reason=f'payload_mass: expected kg, got {p.value!r}')
-            if not (math.isfinite(mass) and 0.0 <= mass <= 10.0):
-                return SetParametersResult(successful=False,
-                                           reason=f'payload_mass = {mass}: must be 0..10 kg')
+            mass = float(p.value)
             if not hasattr(self, '_model'):
                 continue  # the declaration itself: the model is built from it
             with self._lock:  # between two steps: the state is kept, only the mass changes

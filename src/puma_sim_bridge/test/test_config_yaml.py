@@ -1,4 +1,4 @@
-"""config/simulator.yaml names every physical parameter, with the model's defaults."""
+"""config/simulator.yaml names every parameter of the schema, with its defaults (the model's)."""
 
 import dataclasses
 import pathlib
@@ -7,7 +7,7 @@ import pytest
 import yaml
 
 from puma_sim_bridge.model import RobotParams
-from puma_sim_bridge.node import _NODE_PARAMETERS
+from puma_sim_bridge.node import _SCHEMA
 
 YAML = pathlib.Path(__file__).resolve().parents[1] / 'config' / 'simulator.yaml'
 
@@ -30,8 +30,19 @@ def test_every_robot_parameter_is_in_the_yaml_with_the_default(params):
             assert value == pytest.approx(expected, rel=1e-12), field.name
 
 
-def test_every_node_parameter_is_in_the_yaml_with_the_default(params):
-    for name, (default, _) in _NODE_PARAMETERS.items():
+def test_the_schema_defaults_are_the_models():
+    defaults = RobotParams()
+    for field in dataclasses.fields(RobotParams):
+        expected = getattr(defaults, field.name)
+        value = _SCHEMA.defaults()[field.name]
+        if isinstance(expected, tuple):
+            assert tuple(value) == pytest.approx(expected, rel=1e-12), field.name
+        else:
+            assert value == pytest.approx(expected, rel=1e-12), field.name
+
+
+def test_yaml_holds_every_schema_parameter_with_its_default(params):
+    assert set(params) == set(_SCHEMA.parameters)
+    for name, default in _SCHEMA.defaults().items():
         assert params[name] == default, name
-    assert set(params) == {f.name for f in dataclasses.fields(RobotParams)} | \
-        set(_NODE_PARAMETERS)
+    _SCHEMA.validate(params)   # and nothing the schema refuses
