@@ -51,36 +51,17 @@ from __future__ import annotations
 
 import collections
 import dataclasses
-import math
 import random
 from typing import Any, Mapping, Sequence
 
-__all__ = ['COUNTERS', 'Decision', 'Delivery', 'FaultConfig', 'FaultInjector', 'PARAMETERS']
+from tde_ros_utils.parameter_schema import load_schema
+
+__all__ = ['COUNTERS', 'Decision', 'Delivery', 'FaultConfig', 'FaultInjector', 'SCHEMA']
 
 _NS = 1_000_000_000
 
-# name: (default, description); the node declares them, FaultConfig.from_values reads them.
-PARAMETERS: dict[str, tuple[Any, str]] = {
-    'drop_fraction': (0.0, 'Fraction 0..1 of the states not delivered to the controller; the '
-                           'relay answers a dropped state with the last forwarded command '
-                           '(zero-order hold). Never before the first command.'),
-    'seed': (0, 'Seed of the random drops and of the encoder noise (integer).'),
-    'delay_spike_period': (0.0, 'Delay spikes start every this many s of simulated time '
-                                '(first at t = period); 0: no spikes.'),
-    'delay_spike_duration': (0.0, 'Length of each delay spike, s of simulated time, < period: '
-                                  'its states are held back, answered with the last forwarded '
-                                  'command, then delivered in order in a burst before the '
-                                  'next delivered state; 0: no spikes.'),
-    'encoder_noise_std': (0.0, 'Standard deviation of the Gaussian noise added to the '
-                               'positions delivered to the controller, rad; 0: none.'),
-    'disturbance_start': (0.0, 'Start of the torque disturbance, s of simulated time.'),
-    'disturbance_duration': (0.0, 'Length of the torque disturbance, s of simulated time; 0: '
-                                  'none.'),
-    'disturbance_torque': ([0.0, 0.0, 0.0], 'Torque added to each command sent to the '
-                                            'simulator during the disturbance, N m per joint '
-                                            '(at the actuator input: clipped with the command '
-                                            'to the torque limits by the simulator).'),
-}
+#: The relay node's parameters (relay_parameters.yaml): FaultConfig's fields and executor.
+SCHEMA = load_schema('tde_experiments.faults', 'relay_parameters.yaml')
 
 # The counters of FaultInjector, for logs and tests.
 COUNTERS = ('states', 'resends', 'delivered', 'forwarded', 'held_answers', 'dropped', 'delayed',
@@ -89,12 +70,6 @@ COUNTERS = ('states', 'resends', 'delivered', 'forwarded', 'held_answers', 'drop
 
 def _ns(seconds: float) -> int:
     return round(seconds * _NS)
-
-
-def _number(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f'{name} = {value!r}: expected a number')
-    return float(value)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -118,45 +93,26 @@ class FaultConfig:
         Integers are accepted where seconds or fractions are meant (``period:=1``); anything
         else of the wrong type raises ValueError naming the parameter.
         """
-        kwargs: dict[str, Any] = {}
-        for name, value in values.items():
-            if name not in PARAMETERS:
+        fields = {f.name for f in dataclasses.fields(cls)}
+        for name in values:
+            if name not in fields:
                 raise ValueError(f'unknown fault parameter {name!r}')
-            if name == 'seed':
-                if isinstance(value, bool) or not isinstance(value, int):
-                    raise ValueError(f'seed = {value!r}: expected an integer')
-                kwargs[name] = value
-            elif name == 'disturbance_torque':
-                if isinstance(value, (str, bytes)) or not hasattr(value, '__iter__'):
-                    raise ValueError(f'{name} = {value!r}: expected a list of numbers')
-                kwargs[name] = tuple(_number(f'{name}[{i}]', v) for i, v in enumerate(value))
-            else:
-                kwargs[name] = _number(name, value)
+        SCHEMA.validate(values)
+        kwargs = {name: tuple(float(v) for v in value) if name == 'disturbance_torque' else
+                  value if name == 'seed' else float(value) for name, value in values.items()}
         config = cls(**kwargs)
         config.validate()
         return config
 
     def validate(self) -> None:
         """Raise ValueError, naming the parameter, unless the config makes sense."""
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
-            values = value if isinstance(value, tuple) else (value,)
-            if not all(math.isfinite(v) for v in values):
-                raise ValueError(f'{f.name} = {value!r}: must be finite')
-        if not 0.0 <= self.drop_fraction <= 1.0:
-            raise ValueError(f'drop_fraction = {self.drop_fraction}: must be in 0..1')
-        for name in ('delay_spike_period', 'delay_spike_duration', 'encoder_noise_std',
-                     'disturbance_start', 'disturbance_duration'):
-            if getattr(self, name) < 0.0:
-                raise ValueError(f'{name} = {getattr(self, name)}: must be >= 0')
+        SCHEMA.validate(dataclasses.asdict(self))   # each field by itself
         if self.delay_spike_duration > 0.0 and \
                 not self.delay_spike_duration < self.delay_spike_period:
             # Spikes back to back would hold every state: the controller would never run.
             raise ValueError(f'delay_spike_duration = {self.delay_spike_duration} s needs a '
                              f'delay_spike_period longer than it (got '
                              f'{self.delay_spike_period} s)')
-        if not self.disturbance_torque:
-            raise ValueError('disturbance_torque: needs one value per joint')
 
     @property
     def spikes(self) -> bool:

@@ -44,14 +44,14 @@ from __future__ import annotations
 
 import sys
 
-from tde_ros_utils.spin import check_executor, run_node
-from rcl_interfaces.msg import ParameterDescriptor
+from tde_ros_utils.ros_parameters import declare_parameters
+from tde_ros_utils.spin import run_node
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from tde_experiments.faults.injector import Decision, FaultConfig, FaultInjector, PARAMETERS
+from tde_experiments.faults.injector import Decision, FaultConfig, FaultInjector, SCHEMA
 
 __all__ = ['FaultRelayNode', 'main']
 
@@ -76,16 +76,11 @@ class FaultRelayNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('fault_relay', **kwargs)
-        for name, (default, description) in PARAMETERS.items():
-            # Dynamic typing: ``delay_spike_period:=1`` is as good as 1.0; the core checks.
-            self.declare_parameter(name, default, ParameterDescriptor(
-                description=description, read_only=True, dynamic_typing=True))
-        self.declare_parameter('executor', 'events', ParameterDescriptor(
-            description='events (rclpy EventsExecutor) or single_threaded.', read_only=True,
-            dynamic_typing=True))
-        config = FaultConfig.from_values(
-            {name: self.get_parameter(name).value for name in PARAMETERS})  # ValueError if bad
-        self.executor_kind = check_executor(self.get_parameter('executor').value)
+        # Dynamic typing (schema): ``delay_spike_period:=1`` is as good as 1.0.
+        values = declare_parameters(self, SCHEMA)
+        self.executor_kind = values.pop('executor')
+        SCHEMA.validate({'executor': self.executor_kind})       # ValueError if bad
+        config = FaultConfig.from_values(values)                # ValueError if bad
         self.faults = FaultInjector(config)
         self._warned = {'unsolicited': 0, 'mismatched': 0}
 
