@@ -5,7 +5,7 @@ VENV   ?= .venv
 RUN    := VENV=$(abspath $(VENV)) tools/ws_env.sh
 STAMP  := $(VENV)/.installed
 
-.PHONY: all setup build demo test bench lock clean distclean
+.PHONY: all setup build demo test bench parameter-docs lock clean distclean
 
 all: build
 
@@ -41,6 +41,11 @@ test: build
 bench: build
 	$(RUN) install/tde_experiments/lib/tde_experiments/bench $(BENCH_ARGS)
 	$(RUN) python benchmarks/fis_bench.py
+
+# The README's parameter tables, rendered from the nodes' parameter schemas
+# (test/test_readme_parameters.py fails when they differ).
+parameter-docs: build
+	$(RUN) python -m tde_ros_utils.parameter_schema --readme README.md
 
 lock:
 	rm -rf .lock-venv && $(PYTHON) -m venv .lock-venv

@@ -140,7 +140,8 @@ tde_fuzzy_controller:
     default_value: 0.1
     description: 'Watchdog: no valid joint state for this long (s of steady wall time) while
       active means FAULT, the safe torque repeated at 100 Hz; a stamp gap longer than this is
-      an outage (FAULT, then recovery).'
+      an outage (FAULT, then recovery). The launch file and the test harness set 5 s in
+      lockstep, where a pause of the simulator is no hazard.'
     validation:
       gt<>: [0.0]
   executor:
