@@ -10,8 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 import math
-from typing import Sequence
 
+from tde_fuzzy_controller.core.checks import check_joints, check_vector
 from tde_fuzzy_controller.fuzzy.fis import FisConfig
 from tde_fuzzy_controller.core.trajectory import ProfileConfig
 
@@ -24,18 +24,6 @@ LAWS = ('tdc', 'tde_ivf', 'tde_tsm', 'tde_fuzzy')
 BASELINES = ('pid', 'ctc')
 
 PAPER_M_BAR = (0.789, 0.713, 0.357)
-
-
-def _check_vector(name: str, values: Sequence[float], n: int, *, positive: bool,
-                  allow_zero: bool = True) -> None:
-    if len(values) != n:
-        raise ValueError(f'{name}: expected {n} values (one per joint), got {len(values)}')
-    for i, v in enumerate(values):
-        if not math.isfinite(v):
-            raise ValueError(f'{name}[{i}] = {v}: must be finite')
-        if positive and (v < 0.0 or (v == 0.0 and not allow_zero)):
-            bound = '>= 0' if allow_zero else '> 0'
-            raise ValueError(f'{name}[{i}] = {v}: must be {bound}')
 
 
 @dataclass(frozen=True)
@@ -89,23 +77,16 @@ class ControllerConfig:
 
     def validate(self) -> None:
         """Raise ValueError naming the first invalid parameter."""
-        n = self.n
-        if n == 0:
-            raise ValueError('joints: needs at least one joint name')
-        if len(set(self.joints)) != n or not all(self.joints):
-            raise ValueError(f'joints: names must be non-empty and unique, got {self.joints}')
+        n = check_joints(self.joints)
         if self.law not in LAWS + BASELINES:
             raise ValueError(f'law: unknown law {self.law!r}; choose one of '
                              f'{", ".join(LAWS + BASELINES)}')
-        _check_vector('kp', self.kp, n, positive=True)
-        _check_vector('kd', self.kd, n, positive=True)
-        _check_vector('m_bar', self.m_bar, n, positive=True, allow_zero=False)
-        _check_vector('effort_limits', self.effort_limits, n, positive=True, allow_zero=False)
-        _check_vector('k', self.k, n, positive=True)
-        _check_vector('gamma', self.gamma, n, positive=True, allow_zero=False)
-        for i, g in enumerate(self.gamma):
-            if g > 1.0:
-                raise ValueError(f'gamma[{i}] = {g}: must be in (0, 1]')
+        check_vector('kp', self.kp, n)
+        check_vector('kd', self.kd, n)
+        check_vector('m_bar', self.m_bar, n, strict=True)
+        check_vector('effort_limits', self.effort_limits, n, strict=True)
+        check_vector('k', self.k, n)
+        check_vector('gamma', self.gamma, n, strict=True, maximum=1.0)
         if not (math.isfinite(self.law_switch_time) and self.law_switch_time >= 0.0):
             raise ValueError(f'law_switch_time = {self.law_switch_time}: must be >= 0 s')
         self.fis.validate()

@@ -42,6 +42,8 @@ from typing import Sequence
 
 import numpy as np
 
+from tde_fuzzy_controller.core.checks import check_number, check_vector, is_int
+
 __all__ = ['FAULT', 'FAULT_EFFORTS', 'HOLDING', 'RUNNING', 'Supervisor', 'SupervisorConfig',
            'Verdict', 'WAITING', 'WATCHDOG_PERIOD']
 
@@ -69,19 +71,6 @@ class Verdict:
     IGNORE = 6    # rejected before the first activation: nothing is commanded
 
 
-def _is_int(value) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool)
-
-
-def _finite(value, name: str, unit: str, *, allow_zero: bool) -> float:
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and \
-        math.isfinite(value) and (value >= 0.0 if allow_zero else value > 0.0)
-    if not ok:
-        raise ValueError(f'{name} = {value!r}: must be a finite number '
-                         f'{">= 0" if allow_zero else "> 0"} {unit}')
-    return float(value)
-
-
 @dataclass(frozen=True)
 class SupervisorConfig:
     """The supervision parameters (see the module docstring); validated by :meth:`validate`."""
@@ -105,24 +94,19 @@ class SupervisorConfig:
 
     def validate(self, n: int) -> None:
         """Raise ValueError naming the first invalid parameter; ``n`` is the joint count."""
-        vmax = self.max_joint_velocity
-        if len(vmax) != n:
-            raise ValueError(f'max_joint_velocity: expected {n} values (one per joint), '
-                             f'got {len(vmax)}')
-        for i, v in enumerate(vmax):
-            _finite(v, f'max_joint_velocity[{i}]', 'rad/s', allow_zero=False)
-        _finite(self.position_tolerance, 'position_tolerance', 'rad', allow_zero=True)
-        if not (_is_int(self.hold_steps) and self.hold_steps >= 0):
+        check_vector('max_joint_velocity', self.max_joint_velocity, n, strict=True)
+        check_number('position_tolerance', self.position_tolerance, unit='rad')
+        if not (is_int(self.hold_steps) and self.hold_steps >= 0):
             raise ValueError(f'hold_steps = {self.hold_steps!r}: must be an integer >= 0')
         if self.fault_effort not in FAULT_EFFORTS:
             raise ValueError(f'fault_effort = {self.fault_effort!r}: choose one of '
                              f'{", ".join(FAULT_EFFORTS)}')
         if not isinstance(self.auto_recover, bool):
             raise ValueError(f'auto_recover = {self.auto_recover!r}: must be true or false')
-        if not (_is_int(self.recovery_samples) and self.recovery_samples >= 1):
+        if not (is_int(self.recovery_samples) and self.recovery_samples >= 1):
             raise ValueError(f'recovery_samples = {self.recovery_samples!r}: must be an '
                              'integer >= 1')
-        _finite(self.state_timeout, 'state_timeout', 's', allow_zero=False)
+        check_number('state_timeout', self.state_timeout, strict=True, unit='s')
 
 
 class Supervisor:

@@ -27,12 +27,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import importlib
-import math
 from typing import Callable, Protocol, Sequence
 
 import numpy as np
 
-from tde_fuzzy_controller.core.baselines.pid import check_joints, check_vector
+from tde_fuzzy_controller.core.checks import check_joints, check_number, check_vector
 from tde_fuzzy_controller.core.signals import ControllerOutputs
 
 __all__ = ['ArmModel', 'ComputedTorqueConfig', 'ComputedTorqueController', 'ModelFactory',
@@ -114,11 +113,8 @@ class ComputedTorqueConfig:
         n = check_joints(self.joints)
         check_vector('kp', self.kp, n)
         check_vector('kd', self.kd, n)
-        for name, unit in (('payload_mass', 'kg'), ('gravity', 'm/s^2')):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) \
-                    or not math.isfinite(value) or value < 0.0:
-                raise ValueError(f'{name} = {value!r}: must be a finite number >= 0 {unit}')
+        check_number('payload_mass', self.payload_mass, unit='kg')
+        check_number('gravity', self.gravity, unit='m/s^2')
         check_vector('armature', self.armature, n)
         check_vector('effort_limits', self.effort_limits, n, strict=True)
         if self.urdf_path is not None and not isinstance(self.urdf_path, str):

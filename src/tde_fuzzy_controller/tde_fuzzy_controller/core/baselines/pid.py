@@ -27,11 +27,11 @@ what a freshly activated JTC does. It gives the PID the same fair start as the s
 from __future__ import annotations
 
 from dataclasses import dataclass
-import math
 from typing import Sequence
 
 import numpy as np
 
+from tde_fuzzy_controller.core.checks import check_joints, check_vector
 from tde_fuzzy_controller.core.signals import ControllerOutputs
 
 __all__ = ['PAPER_KD', 'PAPER_KP', 'PidConfig', 'PidEffortController', 'TUNED_GAINS']
@@ -59,43 +59,6 @@ TUNED_GAINS = {
     'd': (194.44, 260.81, 86.87),
     'i_clamp': (38.0, 38.0, 19.0),
 }
-
-
-def check_vector(name: str, values: Sequence[float], n: int, *, minimum: float = 0.0,
-                 strict: bool = False) -> None:
-    """
-    Check a per-joint vector of a configuration.
-
-    Raises
-    ------
-    ValueError
-        Naming the field (and the index) when ``values`` does not hold ``n`` finite numbers
-        ``>= minimum`` (``> minimum`` when ``strict``).
-
-    """
-    try:
-        length = len(values)
-    except TypeError:
-        raise ValueError(f'{name}: expected {n} numbers (one per joint), got {values!r}') \
-            from None
-    if isinstance(values, (str, bytes)) or length != n:
-        raise ValueError(f'{name}: expected {n} values (one per joint), got {values!r}')
-    for i, v in enumerate(values):
-        if isinstance(v, bool) or not isinstance(v, (int, float, np.number)):
-            raise ValueError(f'{name}[{i}] = {v!r}: must be a number')
-        if not math.isfinite(v):
-            raise ValueError(f'{name}[{i}] = {v}: must be finite')
-        if v < minimum or (strict and v == minimum):
-            raise ValueError(f'{name}[{i}] = {v}: must be {">" if strict else ">="} {minimum}')
-
-
-def check_joints(joints: Sequence[str]) -> int:
-    """Return the number of joints, or raise ValueError when the names are not unique."""
-    if isinstance(joints, str) or len(joints) == 0:
-        raise ValueError(f'joints: needs a sequence of joint names, got {joints!r}')
-    if len(set(joints)) != len(joints) or not all(isinstance(j, str) and j for j in joints):
-        raise ValueError(f'joints: names must be non-empty and unique, got {tuple(joints)}')
-    return len(joints)
 
 
 @dataclass(frozen=True)
