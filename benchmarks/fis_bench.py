@@ -27,8 +27,8 @@ import numpy as np
 import skfuzzy as fuzz
 from skfuzzy import control as ctrl
 
-from tde_fuzzy_controller.fuzzy import fis as fis_module
-from tde_fuzzy_controller.fuzzy.fis import FisConfig, MamdaniFis
+from tde_fuzzy_controller.fuzzy import FisConfig, MamdaniFis
+from tde_fuzzy_controller.fuzzy.table import build
 
 S3 = np.array([0.0123, -0.271, 0.64])       # one 3-joint input (inside three segments)
 
@@ -48,7 +48,7 @@ def bench_ours(grid_n):
     rows = {}
     exact_fis = MamdaniFis(FisConfig.paper())
     for name in ('centroid', 'centroid_101'):
-        fis_module._build.cache_clear()              # time a real build, not a cache hit
+        build.cache_clear()              # time a real build, not a cache hit
         t0 = time.perf_counter()
         fis = MamdaniFis(FisConfig.paper(defuzzifier=name))
         build = time.perf_counter() - t0

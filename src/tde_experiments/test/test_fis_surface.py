@@ -5,8 +5,8 @@ import csv
 import numpy as np
 import pytest
 
-from tde_fuzzy_controller.fuzzy.fis import FisConfig, MamdaniFis
-from tde_fuzzy_controller.fuzzy.fis_io import write_fis
+from tde_fuzzy_controller.fuzzy import FisConfig, MamdaniFis
+from tde_fuzzy_controller.fuzzy import write_fis
 from tde_experiments.analysis.fis_surface import main
 
 PNGS = ('fis_surface.png', 'fis_comparison.png', 'fis_comparison_zoom.png',
@@ -114,7 +114,7 @@ def test_bad_arguments_exit_2(tmp_path):
 
 
 def test_export_fis_from_a_params_yaml(tmp_path):
-    from tde_fuzzy_controller.fuzzy.fis_io import read_fis
+    from tde_fuzzy_controller.fuzzy import read_fis
     params = tmp_path / 'controller.yaml'
     params.write_text('tde_fuzzy_controller:\n  ros__parameters:\n    fis:\n'
                       '      input:\n        Zero: [-0.2, 0.0, 0.2]\n')

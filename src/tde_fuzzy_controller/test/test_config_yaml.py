@@ -4,9 +4,9 @@ import pathlib
 
 import yaml
 
-from tde_fuzzy_controller.fuzzy.fis import FisConfig
-from tde_fuzzy_controller.ros.parameters import (FIS_FILE, fis_parameters, flatten_parameters,
-                                                 PARAMETERS)
+from tde_fuzzy_controller.fuzzy import FisConfig
+from tde_fuzzy_controller.ros.fis_parameters import FIS_FILE, fis_parameters
+from tde_fuzzy_controller.ros.parameters import flatten_parameters, PARAMETERS
 
 YAML = pathlib.Path(__file__).resolve().parents[1] / 'config' / 'controller.yaml'
 

@@ -1,13 +1,17 @@
 """Tests of the Mamdani FIS (no ROS): hand-worked values, references, and scikit-fuzzy."""
 
+import copy
 import math
+import re
 import warnings
 
 import numpy as np
 import pytest
 
-from tde_fuzzy_controller.fuzzy.fis import (FisConfig, MamdaniFis, membership, PAPER_INPUT_SETS,
-                                            PAPER_OUTPUT_SETS, PAPER_RULES, trapezoid, triangle)
+from tde_fuzzy_controller.fuzzy import (FisConfig, FisError, MamdaniFis, membership,
+                                        PAPER_INPUT_SETS, PAPER_OUTPUT_SETS, PAPER_RULES,
+                                        trapezoid, triangle)
+from tde_fuzzy_controller.fuzzy.table import build
 
 
 @pytest.fixture(scope='module')
@@ -180,6 +184,43 @@ def test_validate_rejects_with_a_reason(changes, match):
         cfg.validate()
     with pytest.raises(ValueError, match=match):
         MamdaniFis(cfg)
+
+
+@pytest.mark.parametrize('changes, path, subject, reason', [
+    (dict(input_sets=_with_input('Zero', (-0.1, 0.1, 0.0))), ('input', 'Zero'), '',
+     r'^points \(-0\.1, 0\.1, 0\.0\): must be ordered'),
+    (dict(output_sets=(('P-B', (0.0, 0.5, 1.0)),)), ('output', 'P-B'), '', '^names must'),
+    (dict(output_sets=PAPER_OUTPUT_SETS * 2), ('output_sets',), '',
+     "^set name 'NB' appears twice$"),
+    (dict(rules=PAPER_RULES[:3] + (('NB', 'PB'),)), ('rules', 3), 'NB->PB',
+     "^input set 'NB' already has a rule$"),
+    (dict(rules=()), ('rules',), '', '^needs at least one'),
+    (dict(input_range=(1.0, -1.0)), ('input_range',), '', r'^must be ordered lo < hi'),
+    (dict(defuzzifier='cent'), ('defuzzifier',), '', "^unknown 'cent'"),
+    (dict(rules=(('Zero', 'Zero'), ('PS', 'NS'), ('NS', 'NS'))), (), '',
+     r'^stability condition x \* fuzzy\(x\) > 0 fails'),
+], ids=lambda v: None if isinstance(v, dict) else str(v))
+def test_validate_raises_a_fis_error_with_the_field_path(changes, path, subject, reason):
+    with pytest.raises(FisError) as info:
+        FisConfig.paper(**changes).validate()
+    error = info.value
+    assert (error.path, error.subject) == (path, subject)
+    assert re.search(reason, error.reason)
+    assert str(error).endswith(error.reason)                  # the message is built from it
+    assert isinstance(error, ValueError)
+
+
+def test_fis_error_messages_name_the_field():
+    assert str(FisError(('input', 'Zero'), 'bad')) == "input set 'Zero': bad"
+    assert str(FisError(('rules', 3), 'bad', 'NB->PB')) == 'rules[3] NB->PB: bad'
+    assert str(FisError(('input_range',), 'bad')) == 'input_range: bad'
+    assert str(FisError((), 'bad')) == 'bad'
+    assert FisError(('rules', 3), 'bad', 'NB->PB').describe('fis.rules[3]') == \
+        'fis.rules[3] NB->PB: bad'
+    # the fields survive a copy (args carry them)
+    again = copy.copy(FisError(('output', 'PB'), 'bad'))
+    assert (again.path, again.reason) == (('output', 'PB'), 'bad')
+    assert str(again) == "output set 'PB': bad"
 
 
 def test_sign_condition_holds_for_the_paper(paper, paper_101):
@@ -433,8 +474,11 @@ def test_zero_area_on_the_101_samples_gives_zero():
 
 def test_validate_then_build_builds_once():
     cfg = FisConfig.paper(input_scale=0.5)
+    build.cache_clear()
     cfg.validate()
-    assert MamdaniFis(cfg)._table is MamdaniFis(FisConfig.paper(input_scale=0.5))._table
+    MamdaniFis(cfg)
+    MamdaniFis(FisConfig.paper(input_scale=0.5))          # equal by value: the same entry
+    assert (build.cache_info().misses, build.cache_info().hits) == (1, 2)
 
 
 def test_build_reports_its_table(paper):

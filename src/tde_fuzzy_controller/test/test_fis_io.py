@@ -1,12 +1,14 @@
-"""Tests of .fis reading/writing and the FIS's ROS parameters (no ROS)."""
+"""Tests of .fis reading/writing and the FIS's ROS parameters (no ROS needed)."""
 
 import array
 import pathlib
 
 import pytest
 
-from tde_fuzzy_controller.fuzzy.fis import FisConfig, MamdaniFis, PAPER_INPUT_SETS
-from tde_fuzzy_controller.fuzzy.fis_io import from_parameters, read_fis, to_parameters, write_fis
+from tde_fuzzy_controller.fuzzy import (FisConfig, FisError, FisFileError, MamdaniFis,
+                                        PAPER_INPUT_SETS, read_fis, write_fis)
+from tde_fuzzy_controller.ros.fis_parameters import (from_parameters, parameter_name,
+                                                     to_parameters)
 
 PAPER_FIS = pathlib.Path(__file__).resolve().parents[1] / 'config' / 'paper.fis'
 
@@ -188,6 +190,29 @@ def test_file_errors_name_the_file(tmp_path):
         read_fis(path)
 
 
+def test_file_errors_are_fis_file_errors_with_the_line(tmp_path):
+    path = tmp_path / 'bad.fis'
+    path.write_text(_edit("ImpMethod='min'", "ImpMethod='prod'"))
+    with pytest.raises(FisFileError) as info:
+        read_fis(path)
+    assert (info.value.source, info.value.line, info.value.path) == (str(path), 10, ())
+    assert isinstance(info.value, FisError)
+
+
+@pytest.mark.parametrize('text, line, path, match', [
+    (_edit("'trimf',[-0.65 -0.23 -0.11]", "'trimf',[1.5 2 3]"), 19, ('input', 'NM'),
+     r"^\.fis text, line 19: input set 'NM': points \(1\.5, 2\.0, 3\.0\) lie outside "
+     r'input_range \(-1\.0, 1\.0\)$'),
+    (_edit("MF7='PB':'trapmf',[0.6 0.9 1 1.5]", "MF7='PB':'trapmf',[1.1 1.2 1.3 1.5]"), 36,
+     ('output', 'PB'), r"^\.fis text, line 36: output set 'PB': points .* lie outside "
+                       r'output_range'),
+], ids=['input', 'output'])
+def test_structural_faults_of_a_file_name_the_line_of_the_field(text, line, path, match):
+    with pytest.raises(FisFileError, match=match) as info:
+        read_fis(text)
+    assert (info.value.line, info.value.path) == (line, path)
+
+
 def test_write_rejects_an_invalid_config():
     with pytest.raises(ValueError, match='input_scale'):
         write_fis(FisConfig.paper(input_scale=-1.0))
@@ -271,6 +296,15 @@ def test_rclpy_arrays_are_accepted():
 def test_bad_parameters_are_rejected_naming_the_parameter(values, match):
     with pytest.raises(ValueError, match=match):
         from_parameters(values)
+
+
+@pytest.mark.parametrize('path, name', [
+    (('input', 'Zero'), 'fis.input.Zero'), (('output', 'PB'), 'fis.output.PB'),
+    (('rules', 3), 'fis.rules[3]'), (('input_range',), 'fis.input_range'),
+    (('output_sets',), 'fis.output_sets'), ((), 'fis'),
+])
+def test_parameter_names_of_field_paths(path, name):
+    assert parameter_name(path) == name
 
 
 def test_stability_is_checked_when_built():

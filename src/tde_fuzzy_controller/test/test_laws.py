@@ -179,7 +179,7 @@ def test_tsm_compensator_by_hand():
 
 
 def test_fuzzy_compensator_uses_the_fis():
-    from tde_fuzzy_controller.fuzzy.fis import FisConfig, MamdaniFis
+    from tde_fuzzy_controller.fuzzy import FisConfig, MamdaniFis
     c = _two_steps('tde_fuzzy')
     fis = MamdaniFis(FisConfig.paper())
     expected = np.array([0.789 * 10, 0.713 * 15, 0.357 * 20]) * \

@@ -240,8 +240,8 @@ def test_fis_set_change_and_law_switch_reach_the_core(harness):
 
 def test_fis_file_parameter_loads_a_matlab_file(harness, tmp_path):
     from dataclasses import replace
-    from tde_fuzzy_controller.fuzzy.fis import FisConfig
-    from tde_fuzzy_controller.fuzzy.fis_io import write_fis
+    from tde_fuzzy_controller.fuzzy import FisConfig
+    from tde_fuzzy_controller.fuzzy import write_fis
     node = harness.node
     paper = FisConfig.paper()
     sets = tuple((n, (-0.05, 0.0, 0.05) if n == 'Zero' else p) for n, p in paper.input_sets)
@@ -257,8 +257,8 @@ def test_fis_file_parameter_loads_a_matlab_file(harness, tmp_path):
 
 def test_fis_file_with_other_set_names_is_rejected(harness, tmp_path):
     from dataclasses import replace
-    from tde_fuzzy_controller.fuzzy.fis import FisConfig
-    from tde_fuzzy_controller.fuzzy.fis_io import write_fis
+    from tde_fuzzy_controller.fuzzy import FisConfig
+    from tde_fuzzy_controller.fuzzy import write_fis
     paper = FisConfig.paper()
     renamed = replace(paper, input_sets=tuple(
         ('Z' if n == 'Zero' else n, p) for n, p in paper.input_sets),

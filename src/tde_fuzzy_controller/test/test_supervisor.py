@@ -335,8 +335,8 @@ def test_normal_path_allocates_no_numpy_arrays():
 # -- parameters ------------------------------------------------------------------------------
 
 def _values(**changes):
-    from tde_fuzzy_controller.fuzzy.fis import FisConfig
-    from tde_fuzzy_controller.ros.parameters import fis_parameters
+    from tde_fuzzy_controller.fuzzy import FisConfig
+    from tde_fuzzy_controller.ros.fis_parameters import fis_parameters
     values = {name: spec.default for name, spec in PARAMETERS.items()}
     values.update({name: v[0] for name, v in fis_parameters(FisConfig.paper()).items()})
     values.update(changes)

@@ -30,8 +30,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 import numpy as np
 
-from tde_fuzzy_controller.fuzzy.fis import FisConfig, MamdaniFis, membership
-from tde_fuzzy_controller.fuzzy.fis_io import from_parameters, read_fis, write_fis
+from tde_fuzzy_controller.fuzzy import FisConfig, MamdaniFis, membership, read_fis, write_fis
+from tde_fuzzy_controller.ros.fis_parameters import from_parameters
 from tde_fuzzy_controller.ros.parameters import flatten_parameters
 
 __all__ = ['main', 'load_parameters_yaml', 'surface_table']

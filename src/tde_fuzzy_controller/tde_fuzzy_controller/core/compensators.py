@@ -23,7 +23,7 @@ import abc
 
 import numpy as np
 
-from tde_fuzzy_controller.fuzzy.fis import MamdaniFis
+from tde_fuzzy_controller.fuzzy import MamdaniFis
 
 __all__ = ['Compensator', 'NoCompensator', 'LinearCompensator', 'PowerCompensator',
            'FuzzyCompensator', 'make_compensator']

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import math
 from typing import Sequence
 
-from tde_fuzzy_controller.fuzzy.fis import FisConfig
+from tde_fuzzy_controller.fuzzy import FisConfig
 from tde_fuzzy_controller.core.trajectory import ProfileConfig
 
 __all__ = ['BASELINES', 'LAWS', 'ControllerConfig']

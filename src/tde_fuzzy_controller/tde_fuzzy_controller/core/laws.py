@@ -28,7 +28,7 @@ import numpy as np
 
 from tde_fuzzy_controller.core.compensators import Compensator, make_compensator
 from tde_fuzzy_controller.core.config import BASELINES, ControllerConfig
-from tde_fuzzy_controller.fuzzy.fis import MamdaniFis
+from tde_fuzzy_controller.fuzzy import MamdaniFis
 from tde_fuzzy_controller.core.signals import ControllerOutputs
 
 __all__ = ['LawSetup', 'TdeController']

@@ -2,9 +2,10 @@
 ROS 2 node ``tde_fuzzy_controller``: JointState in, effort commands out, at 500 Hz.
 
 The node only converts messages and parameters to calls of the ROS-free core
-(:mod:`.laws`, :mod:`.trajectory`, :mod:`.fis`) and back. Each JointState that is new and at
-least one control period after the last one processed triggers one control step; a faster
-stream is decimated. The step is event-driven, so in lockstep with the simulator the loop runs
+(:mod:`.laws`, :mod:`.trajectory`, :mod:`tde_fuzzy_controller.fuzzy`) and back; the FIS's
+parameters are handled by :mod:`.fis_parameters`. Each JointState that is new and at least one
+control period after the last one processed triggers one control step; a faster stream is
+decimated. The step is event-driven, so in lockstep with the simulator the loop runs
 as fast as the two processes can answer each other.
 
 Threads: like ros2_control's controller manager, the control path runs apart from parameter
@@ -55,18 +56,16 @@ import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 from tde_msgs.msg import ControllerState
 
-from tde_fuzzy_controller.fuzzy.fis import FisConfig
-from tde_fuzzy_controller.fuzzy.fis_io import read_fis
 from tde_fuzzy_controller.core.laws import TdeController
-from tde_fuzzy_controller.ros.parameters import (build_settings, FIS_FILE, fis_parameters,
-                                                 PARAMETERS, Settings)
+from tde_fuzzy_controller.ros.fis_parameters import (declare_fis_parameters, FIS_FILE,
+                                                     file_values, mirror_fis_file)
+from tde_fuzzy_controller.ros.parameters import build_settings, PARAMETERS, Settings
 from tde_fuzzy_controller.core.supervisor import RUNNING, Supervisor, Verdict, WATCHDOG_PERIOD
 from tde_fuzzy_controller.core.trajectory import QuinticProfile
 
@@ -86,7 +85,7 @@ class TdeFuzzyControllerNode(Node):
             self.declare_parameter(name, spec.default, ParameterDescriptor(
                 description=spec.description, additional_constraints=spec.constraints,
                 read_only=spec.read_only))
-        self._declare_fis_parameters()
+        declare_fis_parameters(self)
         self._settings: Settings = build_settings(self._values())  # raises on a bad YAML
         config = self._settings.config
         self._tde = TdeController(self._settings.setup)
@@ -171,38 +170,6 @@ class TdeFuzzyControllerNode(Node):
 
     # -- parameters -------------------------------------------------------------------------
 
-    def _declare_fis_parameters(self) -> None:
-        """
-        Declare the ``fis.*`` parameters: the paper's FIS, or the file ``fis.file`` names.
-
-        A file given at start-up defines the FIS, set names included, and wins over any
-        ``fis.*`` value of the params YAML (logged).
-        """
-        path = self.declare_parameter(FIS_FILE, '', ParameterDescriptor(
-            description='MATLAB .fis file to load into the fis.* parameters (at start-up, or '
-                        'later with the same set names); empty: the parameters as given.'
-        )).value
-        fis = read_fis(path) if path else FisConfig.paper()
-        paper_sets = fis_parameters(FisConfig.paper())
-        for kind in ('input', 'output'):
-            list_name = f'fis.{kind}_sets'
-            value, description, read_only = fis_parameters(fis)[list_name]
-            names = self.declare_parameter(list_name, value, ParameterDescriptor(
-                description=description, read_only=read_only), ignore_override=bool(path)).value
-            for set_name in names:
-                name = f'fis.{kind}.{set_name}'
-                known = fis_parameters(fis).get(name) or paper_sets.get(name)
-                default = known[0] if known else Parameter.Type.DOUBLE_ARRAY
-                self.declare_parameter(name, default, ParameterDescriptor(
-                    description=f'{kind.capitalize()} set {set_name}: 3 points (triangle) or '
-                                '4 (trapezoid).'), ignore_override=bool(path))
-        for name, (value, description, read_only) in fis_parameters(fis).items():
-            if not self.has_parameter(name):
-                self.declare_parameter(name, value, ParameterDescriptor(
-                    description=description, read_only=read_only), ignore_override=bool(path))
-        if path:
-            self.get_logger().info(f'FIS loaded from {path} (fis.* values of the YAML ignored)')
-
     def _values(self, changes=()) -> dict:
         """Return the current parameter values, with ``changes`` applied."""
         values = {name: p.value for name, p in self._parameters.items()}
@@ -214,7 +181,7 @@ class TdeFuzzyControllerNode(Node):
         values = self._values(params)
         try:
             if any(p.name == FIS_FILE for p in params) and values[FIS_FILE]:
-                values.update(self._file_values(values[FIS_FILE], values))
+                values.update(file_values(values[FIS_FILE], values))
             settings = build_settings(values, self._settings)
         except (ValueError, TypeError, OSError) as err:
             return SetParametersResult(successful=False, reason=str(err))
@@ -223,31 +190,8 @@ class TdeFuzzyControllerNode(Node):
                 self._sup.mode == RUNNING:
             self.get_logger().info('trajectory changed: applies at the next activation')
         if any(p.name == FIS_FILE for p in params) and values[FIS_FILE]:
-            self._mirror_fis_file(values)
+            mirror_fis_file(self, values)
         return SetParametersResult(successful=True)
-
-    def _file_values(self, path: str, current: dict) -> dict:
-        """Return the fis.* values of a .fis file whose sets match the running FIS."""
-        from_file = {name: v[0] for name, v in fis_parameters(read_fis(path)).items()}
-        for list_name in ('fis.input_sets', 'fis.output_sets'):
-            if list(from_file[list_name]) != list(current[list_name]):
-                raise ValueError(
-                    f'{FIS_FILE}: {path} has {list_name} {list(from_file[list_name])}, the '
-                    f'running FIS {list(current[list_name])}; set names are fixed at '
-                    'start-up (restart the node with fis.file to change them)')
-        return from_file
-
-    def _mirror_fis_file(self, values: dict) -> None:
-        """Show the loaded file's values in the fis.* parameters, once this call returns."""
-        changed = [Parameter(name, value=values[name]) for name in values
-                   if name.startswith('fis.') and name != FIS_FILE and
-                   not name.endswith('_sets')]
-
-        def mirror():
-            timer.cancel()
-            self.destroy_timer(timer)
-            self.set_parameters(changed)
-        timer = self.create_timer(0.001, mirror)
 
     # -- control path -----------------------------------------------------------------------
 

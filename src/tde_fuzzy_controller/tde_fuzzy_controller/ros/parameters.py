@@ -14,14 +14,13 @@ from typing import Any, Mapping
 
 from tde_fuzzy_controller.core.baselines import ComputedTorqueConfig, PidConfig
 from tde_fuzzy_controller.core.config import BASELINES, ControllerConfig, LAWS
-from tde_fuzzy_controller.fuzzy.fis import DEFUZZIFIERS, FisConfig
-from tde_fuzzy_controller.fuzzy.fis_io import from_parameters, to_parameters
 from tde_fuzzy_controller.core.laws import LawSetup
 from tde_fuzzy_controller.core.supervisor import FAULT_EFFORTS, SupervisorConfig
 from tde_fuzzy_controller.core.trajectory import ProfileConfig
+from tde_fuzzy_controller.ros.fis_parameters import FIS_FILE, from_parameters
 
-__all__ = ['EXECUTORS', 'INITIAL_EFFORT', 'PARAMETERS', 'FIS_FILE', 'Settings', 'build_settings',
-           'fis_parameters', 'flatten_parameters']
+__all__ = ['EXECUTORS', 'INITIAL_EFFORT', 'PARAMETERS', 'Settings', 'build_settings',
+           'flatten_parameters']
 
 _DEFAULTS = ControllerConfig()
 _PID = PidConfig()
@@ -29,7 +28,6 @@ _CTC = ComputedTorqueConfig()
 _SUP = SupervisorConfig()
 INITIAL_EFFORT = ('joint_state', 'zero')
 EXECUTORS = ('events', 'single_threaded')
-FIS_FILE = 'fis.file'
 
 
 @dataclass(frozen=True)
@@ -125,19 +123,6 @@ PARAMETERS: dict[str, Spec] = {
                                      '> 0'),
 }
 
-_FIS_DESCRIPTIONS = {
-    'fis.input_sets': ('Names of the input fuzzy sets, in order (fixed at start-up).', True),
-    'fis.output_sets': ('Names of the output fuzzy sets, in order (fixed at start-up).', True),
-    'fis.rules': ("Rules 'INPUT_SET:OUTPUT_SET', one per input set at most.", False),
-    'fis.input_range': ('Input universe [lo, hi]; s / input_scale is clipped to it.', False),
-    'fis.output_range': ('Output universe [lo, hi] of the centroid.', False),
-    'fis.input_scale': ('s is divided by this before the FIS, rad/s.', False),
-    'fis.defuzzifier': (f'One of {", ".join(DEFUZZIFIERS)} (exact, or MATLAB evalfis\' '
-                        '101-point sum).', False),
-    'fis.allow_unstable': ('Accept a FIS that violates x fuzzy(x) > 0 (the condition of the '
-                           "paper's stability argument).", False),
-}
-
 
 def flatten_parameters(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
     """Return a ``ros__parameters`` tree of a YAML file as ``{dotted.name: value}``."""
@@ -148,21 +133,6 @@ def flatten_parameters(tree: Mapping[str, Any], prefix: str = '') -> dict[str, A
         else:
             flat[f'{prefix}{key}'] = value
     return flat
-
-
-def fis_parameters(config: FisConfig) -> dict[str, tuple[Any, str, bool]]:
-    """Return ``name -> (value, description, read_only)`` of the FIS parameters."""
-    out = {}
-    for name, value in to_parameters(config).items():
-        if name in _FIS_DESCRIPTIONS:
-            description, read_only = _FIS_DESCRIPTIONS[name]
-        else:
-            kind, set_name = name.split('.')[1:]
-            description = (f'{kind.capitalize()} set {set_name}: 3 points (triangle a, b, c) '
-                           'or 4 (trapezoid a, b, c, d).')
-            read_only = False
-        out[name] = (value, description, read_only)
-    return out
 
 
 @dataclass(frozen=True)

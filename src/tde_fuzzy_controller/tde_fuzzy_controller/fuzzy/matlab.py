@@ -1,10 +1,11 @@
 """
-:class:`~.fis.FisConfig` to and from MATLAB ``.fis`` text and ROS parameters.
+:class:`~.config.FisConfig` to and from MATLAB ``.fis`` text.
 
 **.fis files** (MATLAB Fuzzy Logic Toolbox, text format, Version=2.0) in the one form the
 controller implements: Type='mamdani', one input, one output, 'trimf'/'trapmf' sets, rules
 "input, output (1) : 1", AndMethod='min', OrMethod='max', ImpMethod='min', AggMethod='max',
-DefuzzMethod='centroid'. Anything else is rejected with a ValueError naming the line.
+DefuzzMethod='centroid'. Anything else is rejected with a :class:`~.errors.FisFileError`
+naming the line.
 
 *Defuzzifier mapping.* MATLAB has one 'centroid', and what evalfis computes for it is the
 discrete centroid on 101 output samples: our 'centroid_101'. The exact centroid has no
@@ -19,33 +20,21 @@ other fields MATLAB has no place for, in comment lines, which MATLAB's readfis s
 :func:`read_fis` uses those lines when present; a file without them (one made in MATLAB)
 reads as 'centroid_101', input_scale 1, allow_unstable False -- so it gives the surface its
 author saw in MATLAB. Write then read returns the same config for both defuzzifiers.
-
-**ROS parameters** are flat and unordered, so the order of the sets is a parameter of its
-own::
-
-    fis.input_sets   [NB, NM, ...]          fis.output_sets   [NB, NM, ...]
-    fis.input.NB     [-1.5, -1.0, -0.6, -0.3]   (3 floats: triangle, 4: trapezoid)
-    fis.output.NB    [...]
-    fis.rules        ['Zero:Zero', 'NB:NB', ...]   (input set:output set, in order)
-    fis.input_range  [-1.0, 1.0]            fis.output_range  [-1.0, 1.0]
-    fis.input_scale  1.0                    fis.defuzzifier   centroid
-    fis.allow_unstable  false
 """
 
 from __future__ import annotations
 
 import math
-import numbers
 import os
 import re
-from typing import Any, Mapping, Union
+from typing import Any, Optional, Union
 
-from tde_fuzzy_controller.fuzzy.fis import _check_structure, _NAME, _points_error, FisConfig
+from tde_fuzzy_controller.fuzzy.config import (check_structure, DEFUZZIFIERS, FisConfig,
+                                               is_set_name, SET_NAME)
+from tde_fuzzy_controller.fuzzy.errors import FisError, FisFileError, PathItem
+from tde_fuzzy_controller.fuzzy.membership import points_error
 
-__all__ = ['PREFIX', 'from_parameters', 'read_fis', 'to_parameters', 'write_fis']
-
-#: Namespace of the FIS parameters.
-PREFIX = 'fis.'
+__all__ = ['read_fis', 'write_fis']
 
 _MARK = 'tde_fuzzy_controller.'
 _MF_TYPES = {'trimf': 3, 'trapmf': 4}
@@ -81,10 +70,10 @@ def write_fis(config: FisConfig, path: Union[str, os.PathLike, None] = None) -> 
     """
     Return ``config`` as MATLAB .fis text, and write it to ``path`` if given.
 
-    The config is validated first (ValueError). DefuzzMethod is always 'centroid'; the
-    defuzzifier, input_scale and allow_unstable go into ``% tde_fuzzy_controller.*``
-    comment lines (see the module docstring). Numbers are written so that they read back
-    exactly.
+    The config is validated first (:class:`~.errors.FisError`). DefuzzMethod is always
+    'centroid'; the defuzzifier, input_scale and allow_unstable go into
+    ``% tde_fuzzy_controller.*`` comment lines (see the module docstring). Numbers are
+    written so that they read back exactly.
     """
     config.validate()
     in_index = {name: k for k, (name, _) in enumerate(config.input_sets, start=1)}
@@ -132,6 +121,7 @@ class _Reader:
         self.values = {s: {} for s in _SECTIONS}
         self.rules = []        # (line, text)
         self.markers = {}      # key -> (line, value)
+        self.field_lines = {}  # config field path -> the line that defines it
         section = None
         for n, raw in enumerate(text.splitlines(), start=1):
             line = raw.strip()
@@ -167,9 +157,16 @@ class _Reader:
             if (s, None) not in self.where:
                 self.fail(None, f'no [{s}] section')
 
-    def fail(self, line, message: str):
-        at = f', line {line}' if line else ''
-        raise ValueError(f'{self.label}{at}: {message}')
+    def fail(self, line: Optional[int], message: str):
+        raise FisFileError(self.label, line, (), message)
+
+    def line_for(self, path: tuple[PathItem, ...]) -> Optional[int]:
+        """Return the line that defines the config field ``path``, or the nearest one."""
+        while path:
+            if path in self.field_lines:
+                return self.field_lines[path]
+            path = path[:-1]
+        return None
 
     def _marker(self, n: int, line: str) -> None:
         m = self._MARKER.match(line)
@@ -185,6 +182,7 @@ class _Reader:
         if key in self.markers:
             self.fail(n, f'{_MARK}{key} appears twice')
         self.markers[key] = (n, value)
+        self.field_lines[(key,)] = n
 
     def _section(self, n: int, name: str) -> str:
         if re.fullmatch(r'(Input|Output)\d+', name) and name not in _SECTIONS:
@@ -247,7 +245,10 @@ class _Reader:
                           'single-output compensator)')
 
     def variable(self, section: str) -> tuple[tuple, tuple]:
+        side = 'input' if section == 'Input1' else 'output'   # (kind is the MF type below)
         n_range = self.line_of(section, 'Range')
+        self.field_lines[(f'{side}_range',)] = n_range
+        self.field_lines[(f'{side}_sets',)] = self.line_of(section)
         universe = self.numbers(n_range, self.get(section, 'Range').strip('[]'), 'Range')
         if len(universe) != 2:
             self.fail(n_range, f'Range: expected [lo hi], got {len(universe)} numbers')
@@ -273,15 +274,16 @@ class _Reader:
             if len(points) != _MF_TYPES[kind]:
                 self.fail(n, f"{key} '{name}': '{kind}' takes {_MF_TYPES[kind]} parameters, "
                              f'got {len(points)}')
-            if not _NAME.match(name):
-                self.fail(n, f"{key}: name '{name}' must match [A-Za-z][A-Za-z0-9_]* (it "
+            if not is_set_name(name):
+                self.fail(n, f"{key}: name '{name}' must match {SET_NAME} (it "
                              'becomes a ROS parameter name)')
             if name in names:
                 self.fail(n, f"{key}: name '{name}' already used by MF{names[name]}")
-            reason = _points_error(points)
+            reason = points_error(points)
             if reason:
                 self.fail(n, f"{key} '{name}': {reason}")
             names[name] = k
+            self.field_lines[side, name] = n
             sets.append((name, points))
         extra = [key for key in self.values[section] if self._MF_KEY.match(key)
                  and not 1 <= int(key[2:]) <= count]
@@ -295,7 +297,9 @@ class _Reader:
             self.fail(self.line_of('System', 'NumRules'),
                       f'NumRules={count} but [Rules] has {len(self.rules)} rules')
         rules, used = [], {}
-        for n, line in self.rules:
+        self.field_lines[('rules',)] = self.line_of('Rules')
+        for k, (n, line) in enumerate(self.rules):
+            self.field_lines['rules', k] = n
             m = self._RULE.match(line)
             if m is None:
                 self.fail(n, f"rule {line!r}: expected 'input, output (weight) : connective'")
@@ -338,7 +342,7 @@ class _Reader:
         n, value = self.markers[key]
         if key == 'defuzzifier':
             value = value.strip("'")
-            if value not in ('centroid', 'centroid_101'):
+            if value not in DEFUZZIFIERS:
                 self.fail(n, f"{_MARK}defuzzifier={value}: expected centroid or centroid_101")
             return value
         if key == 'input_scale':
@@ -358,13 +362,14 @@ def read_fis(source: Union[str, os.PathLike]) -> FisConfig:
     """
     Return the FisConfig of a MATLAB .fis file (a path) or .fis text (a str with newlines).
 
-    Raises ValueError naming the line for anything this single-input single-output
-    Mamdani form cannot represent: other types, several inputs or outputs, other methods,
-    membership functions other than trimf/trapmf, rule weights other than 1, negated or
-    missing sets in rules. DefuzzMethod='centroid' reads as the defuzzifier in the
-    ``% tde_fuzzy_controller.defuzzifier`` comment, else as 'centroid_101' (what MATLAB
-    computes). The result passes the structural checks of :meth:`FisConfig.validate`; the
-    stability condition is checked when it is built (:class:`~.fis.MamdaniFis`).
+    Raises :class:`~.errors.FisFileError` naming the line for anything this single-input
+    single-output Mamdani form cannot represent: other types, several inputs or outputs,
+    other methods, membership functions other than trimf/trapmf, rule weights other than 1,
+    negated or missing sets in rules. DefuzzMethod='centroid' reads as the defuzzifier in
+    the ``% tde_fuzzy_controller.defuzzifier`` comment, else as 'centroid_101' (what MATLAB
+    computes). The result passes the structural checks of :func:`~.config.check_structure`
+    (a fault names the line of the field: ``line 19: input set 'NM': ...``); the stability
+    condition is checked when it is built (:class:`~.mamdani.MamdaniFis`).
     """
     if isinstance(source, str) and '\n' in source:
         text, label = source, '.fis text'
@@ -384,155 +389,8 @@ def read_fis(source: Union[str, os.PathLike]) -> FisConfig:
         defuzzifier=r.marker('defuzzifier', 'centroid_101'),
         allow_unstable=r.marker('allow_unstable', False))
     try:
-        _check_structure(config)
-    except ValueError as error:
-        raise ValueError(f'{label}: {error}') from None
-    return config
-
-
-# --------------------------------------------------------------------------------------
-# ROS parameters
-# --------------------------------------------------------------------------------------
-
-def to_parameters(config: FisConfig) -> dict[str, Any]:
-    """
-    Return the flat ROS parameters of ``config`` (names in the module docstring).
-
-    Values are ROS types: lists of float, lists of str, float, str, bool. Raises
-    ValueError if the config's structure is invalid.
-    """
-    _check_structure(config)
-    params = {
-        'fis.input_sets': [name for name, _ in config.input_sets],
-        'fis.output_sets': [name for name, _ in config.output_sets],
-    }
-    for name, points in config.input_sets:
-        params[f'fis.input.{name}'] = [float(v) for v in points]
-    for name, points in config.output_sets:
-        params[f'fis.output.{name}'] = [float(v) for v in points]
-    params['fis.rules'] = [f'{a}:{b}' for a, b in config.rules]
-    params['fis.input_range'] = [float(v) for v in config.input_range]
-    params['fis.output_range'] = [float(v) for v in config.output_range]
-    params['fis.input_scale'] = float(config.input_scale)
-    params['fis.defuzzifier'] = config.defuzzifier
-    params['fis.allow_unstable'] = config.allow_unstable
-    return params
-
-
-def _is_number(v) -> bool:
-    return isinstance(v, numbers.Real) and not isinstance(v, bool)
-
-
-def _sequence(name: str, value) -> list:
-    if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, '__iter__'):
-        raise ValueError(f'{name}: expected a list, got {value!r}')
-    return list(value)
-
-
-def _floats(name: str, value, lengths: tuple) -> tuple:
-    items = _sequence(name, value)
-    for v in items:
-        if not _is_number(v):
-            raise ValueError(f'{name}: {v!r} is not a number')
-    if len(items) not in lengths:
-        want = ' or '.join(str(n) for n in lengths)
-        raise ValueError(f'{name}: expected {want} numbers, got {len(items)}')
-    return tuple(float(v) for v in items)
-
-
-def _strings(name: str, value) -> list:
-    items = _sequence(name, value)
-    for v in items:
-        if not isinstance(v, str):
-            raise ValueError(f'{name}: {v!r} is not a string')
-    return items
-
-
-def _sets(kind: str, values: Mapping, paper: tuple) -> tuple:
-    list_name = f'fis.{kind}_sets'
-    defaults = dict(paper)
-    names = (_strings(list_name, values[list_name]) if list_name in values
-             else list(defaults))
-    prefix = f'fis.{kind}.'
-    for key in values:
-        if key.startswith(prefix) and key[len(prefix):] not in names:
-            raise ValueError(f'{key}: set {key[len(prefix):]!r} is not listed in {list_name} '
-                             f'{names}')
-    sets = []
-    for name in names:
-        key = prefix + name
-        if not _NAME.match(name):
-            raise ValueError(f'{list_name}: set name {name!r} must match '
-                             '[A-Za-z][A-Za-z0-9_]*')
-        if key in values:
-            sets.append((name, _floats(key, values[key], (3, 4))))
-        elif name in defaults:
-            sets.append((name, defaults[name]))
-        else:
-            raise ValueError(f'{key}: missing (set {name!r} is listed in {list_name} and is '
-                             'not one of the paper\'s)')
-    return tuple(sets)
-
-
-def _parameter_message(message: str) -> str:
-    """Turn a FisConfig.validate message into one that names the ROS parameter."""
-    m = re.match(r"(input|output) set '(\w+)': (.*)", message, re.S)
-    if m:
-        return f'fis.{m.group(1)}.{m.group(2)}: {m.group(3)}'
-    return PREFIX + message
-
-
-def from_parameters(values: Mapping[str, Any]) -> FisConfig:
-    """
-    Return the FisConfig of flat ROS parameters; missing ``fis.*`` ones take the paper's.
-
-    Names that do not start with ``fis.`` are ignored; an unknown ``fis.*`` name, a wrong
-    type or length, or a structurally invalid result raise ValueError naming the
-    parameter. Arrays may be lists, tuples or ``array.array`` (what rclpy returns). The
-    stability condition is checked when the config is built (:class:`~.fis.MamdaniFis`).
-    """
-    known = {'fis.input_sets', 'fis.output_sets', 'fis.rules', 'fis.input_range',
-             'fis.output_range', 'fis.input_scale', 'fis.defuzzifier', 'fis.allow_unstable'}
-    for key in values:
-        if key.startswith(PREFIX) and key not in known and not (
-                key.startswith('fis.input.') or key.startswith('fis.output.')):
-            raise ValueError(f'{key}: unknown parameter')
-    paper = FisConfig.paper()
-    input_sets = _sets('input', values, paper.input_sets)
-    output_sets = _sets('output', values, paper.output_sets)
-    rules = paper.rules
-    if 'fis.rules' in values:
-        rules = []
-        for k, text in enumerate(_strings('fis.rules', values['fis.rules'])):
-            parts = text.split(':')
-            if len(parts) != 2 or not all(p.strip() for p in parts):
-                raise ValueError(f'fis.rules[{k}]: expected \'INPUT_SET:OUTPUT_SET\', '
-                                 f'got {text!r}')
-            rules.append((parts[0].strip(), parts[1].strip()))
-        rules = tuple(rules)
-    changes = {}
-    for key in ('input_range', 'output_range'):
-        if PREFIX + key in values:
-            changes[key] = _floats(PREFIX + key, values[PREFIX + key], (2,))
-    if 'fis.input_scale' in values:
-        scale = values['fis.input_scale']
-        if not _is_number(scale):
-            raise ValueError(f'fis.input_scale: expected a number, got {scale!r}')
-        changes['input_scale'] = float(scale)
-    if 'fis.defuzzifier' in values:
-        name = values['fis.defuzzifier']
-        if not isinstance(name, str):
-            raise ValueError(f'fis.defuzzifier: expected a string, got {name!r}')
-        changes['defuzzifier'] = name
-    if 'fis.allow_unstable' in values:
-        flag = values['fis.allow_unstable']
-        if not isinstance(flag, bool):
-            raise ValueError(f'fis.allow_unstable: expected true or false, got {flag!r}')
-        changes['allow_unstable'] = flag
-    config = FisConfig(input_sets=input_sets, output_sets=output_sets, rules=rules,
-                       **changes)
-    try:
-        _check_structure(config)
-    except ValueError as error:
-        raise ValueError(_parameter_message(str(error))) from None
+        check_structure(config)
+    except FisError as error:
+        raise FisFileError(label, r.line_for(error.path), error.path, error.reason,
+                           error.subject) from None
     return config
