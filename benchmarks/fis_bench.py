@@ -28,7 +28,7 @@ import skfuzzy as fuzz
 from skfuzzy import control as ctrl
 
 from tde_fuzzy_controller.fuzzy import FisConfig, MamdaniFis
-from tde_fuzzy_controller.fuzzy.table import build
+from tde_fuzzy_controller.fuzzy import table
 
 S3 = np.array([0.0123, -0.271, 0.64])       # one 3-joint input (inside three segments)
 
@@ -48,7 +48,7 @@ def bench_ours(grid_n):
     rows = {}
     exact_fis = MamdaniFis(FisConfig.paper())
     for name in ('centroid', 'centroid_101'):
-        build.cache_clear()              # time a real build, not a cache hit
+        table.build.cache_clear()              # time a real build, not a cache hit
         t0 = time.perf_counter()
         fis = MamdaniFis(FisConfig.paper(defuzzifier=name))
         build = time.perf_counter() - t0

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from typing import Optional, Sequence, Union
 
-__all__ = ['FisError', 'FisFileError', 'field_name']
+__all__ = ['FisError', 'FisFileError', 'PathItem', 'field_name']
 
 #: One step of a field path: an attribute or set name (str), or an index (int).
 PathItem = Union[str, int]

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from bisect import bisect_right
 import time
-from typing import NamedTuple, Union
+from typing import Callable, NamedTuple, Union
 
 import numpy as np
 
@@ -52,25 +52,29 @@ class _Hot(NamedTuple):
     v_hi: float
 
 
-def _fuzzy(hot: _Hot, x: float) -> float:
-    """Return fuzzy(x) for one raw input (a Python float): the one scalar evaluator."""
-    # Unpacked as a tuple: one step, cheaper than nine attribute reads.
+def _scalar_evaluator(hot: _Hot) -> Callable[[float], float]:
+    """Return the one scalar evaluator: fuzzy(x) for one raw input x (a Python float)."""
+    # The fields become the closure's cells, read without an unpacking or attribute
+    # lookup per call (measured: that cost ~0.07 us per value on the control path).
     odd, lo, hi, scale, breaks, rows, values, v_lo, v_hi = hot
-    x /= scale
-    sign = 1.0
-    if odd and x < 0.0:
-        x, sign = -x, -1.0
-    if x <= lo:
-        return sign * v_lo
-    if x >= hi:
-        return sign * v_hi
-    k = bisect_right(breaks, x) - 1
-    if x == breaks[k]:
-        return sign * values[k]
-    x0, iw, n3, n2, n1, n0, d3, d2, d1, d0 = rows[k]
-    t = (x - x0) * iw
-    return sign * ((((n3 * t + n2) * t + n1) * t + n0)
-                   / (((d3 * t + d2) * t + d1) * t + d0))
+
+    def fuzzy(x: float) -> float:
+        x /= scale
+        sign = 1.0
+        if odd and x < 0.0:
+            x, sign = -x, -1.0
+        if x <= lo:
+            return sign * v_lo
+        if x >= hi:
+            return sign * v_hi
+        k = bisect_right(breaks, x) - 1
+        if x == breaks[k]:
+            return sign * values[k]
+        x0, iw, n3, n2, n1, n0, d3, d2, d1, d0 = rows[k]
+        t = (x - x0) * iw
+        return sign * ((((n3 * t + n2) * t + n1) * t + n0)
+                       / (((d3 * t + d2) * t + d1) * t + d0))
+    return fuzzy
 
 
 class MamdaniFis:
@@ -104,6 +108,7 @@ class MamdaniFis:
         t = self._table
         self._hot = _Hot(t.odd, t.lo, t.hi, self._geometry.scale, t.break_list, t.rows,
                          t.value_list, t.value_list[0], t.value_list[-1])
+        self._fuzzy = _scalar_evaluator(self._hot)
         self.build_seconds = time.perf_counter() - start
 
     @property
@@ -122,7 +127,7 @@ class MamdaniFis:
 
         About 0.4 us. 0.0 where no rule fires; NaN for NaN.
         """
-        return _fuzzy(self._hot, float(x))
+        return self._fuzzy(float(x))
 
     def evaluate_into(self, s: np.ndarray, out: np.ndarray) -> np.ndarray:
         """
@@ -146,10 +151,10 @@ class MamdaniFis:
             out[...] = self._table.eval_array(np.asarray(s, dtype=float) /
                                               self._geometry.scale)
             return out
-        hot = self._hot
+        fuzzy = self._fuzzy
         i = 0
         for x in s.tolist():
-            out[i] = _fuzzy(hot, x)
+            out[i] = fuzzy(x)
             i += 1
         return out
 
