@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 from dataclasses import dataclass
+import functools
 import importlib.resources
 import math
 import numbers
@@ -317,8 +318,9 @@ def parse_schema(text: str, where: str = 'schema') -> Schema:
     return schema
 
 
+@functools.lru_cache(maxsize=None)
 def load_schema(package: str, resource: str) -> Schema:
-    """Load the schema ``resource`` shipped in the Python package ``package``."""
+    """Load the schema ``resource`` shipped in the Python package ``package`` (once)."""
     text = importlib.resources.files(package).joinpath(resource).read_text()
     return parse_schema(text, f'{package}/{resource}')
 

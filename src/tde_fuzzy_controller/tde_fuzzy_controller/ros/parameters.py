@@ -17,16 +17,12 @@ from tde_ros_utils.parameter_schema import load_schema, ParameterSpec
 
 from tde_fuzzy_controller.core.baselines import ComputedTorqueConfig, PidConfig
 from tde_fuzzy_controller.core.config import BASELINES, ControllerConfig
-from tde_fuzzy_controller.fuzzy.fis import FisConfig
-from tde_fuzzy_controller.fuzzy.fis_io import from_parameters, to_parameters
 from tde_fuzzy_controller.core.laws import LawSetup
 from tde_fuzzy_controller.core.supervisor import SupervisorConfig
 from tde_fuzzy_controller.core.trajectory import ProfileConfig
+from tde_fuzzy_controller.ros.fis_parameters import FIS_FILE, from_parameters
 
-__all__ = ['PARAMETERS', 'FIS_FILE', 'SCHEMA', 'Settings', 'build_settings', 'fis_parameters',
-           'flatten_parameters']
-
-FIS_FILE = 'fis.file'
+__all__ = ['PARAMETERS', 'SCHEMA', 'Settings', 'build_settings', 'flatten_parameters']
 
 #: Every parameter of the node, the ``fis.*`` ones included.
 SCHEMA = load_schema('tde_fuzzy_controller.ros', 'controller_parameters.yaml')
@@ -45,15 +41,6 @@ def flatten_parameters(tree: Mapping[str, Any], prefix: str = '') -> dict[str, A
         else:
             flat[f'{prefix}{key}'] = value
     return flat
-
-
-def fis_parameters(config: FisConfig) -> dict[str, tuple[Any, str, bool]]:
-    """Return ``name -> (value, description, read_only)`` of the FIS parameters."""
-    out = {}
-    for name, value in to_parameters(config).items():
-        spec = SCHEMA.spec(name)
-        out[name] = (value, spec.description, spec.read_only)
-    return out
 
 
 @dataclass(frozen=True)
