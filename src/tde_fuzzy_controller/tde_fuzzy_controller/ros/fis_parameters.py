@@ -28,7 +28,8 @@ from __future__ import annotations
 import numbers
 from typing import Any, Mapping, Sequence
 
-from tde_fuzzy_controller.fuzzy.config import check_structure, FisConfig, is_set_name, SET_NAME
+from tde_fuzzy_controller.fuzzy.config import (check_structure, FisConfig, is_set_name,
+                                               SET_NAME)
 from tde_fuzzy_controller.fuzzy.errors import FisError, PathItem
 from tde_fuzzy_controller.fuzzy.matlab import read_fis
 from tde_ros_utils.parameter_schema import load_schema
