@@ -370,3 +370,102 @@ def test_record_executable_stops_after_its_duration(tmp_path):
     again = subprocess.run(_record_command() + ['-o', out, '--all'], env=env,
                            capture_output=True, text=True, timeout=30)
     assert again.returncode == 1 and 'exists already' in again.stderr
+
+
+def _stamp(msg, k: int) -> None:
+    """Set the header stamp of ``msg`` to step ``k`` (2 ms steps from 1 s)."""
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(10**9 + k * PERIOD_NS, 10**9)
+
+
+def test_record_begins_at_the_match_without_the_history_of_earlier_sessions(tmp_path):
+    """
+    The first message of each topic comes within 0.5 s of its match; --duration counts then.
+
+    As with the simulator and the controller: the controller's state topic is transient local
+    and holds messages from an earlier session (stamped long before), and the joint states'
+    publisher is matched 1.5 s after the state's (the simulator's participant discovered
+    later). Before the fix the bag began with that old history and a gap, and the duration
+    ran from start-up, so the late topic kept only part of it.
+    """
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=DOMAIN)
+    node = rclpy.create_node('record_start_peer', context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    latched = QoSProfile(depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    state_pub = node.create_publisher(ControllerState, '/tde_fuzzy_controller/state', latched)
+    cmd_pub = node.create_publisher(Float64MultiArray, '/effort_controller/commands',
+                                    QoSProfile(depth=100))
+    for k in range(50):  # the earlier session: 100 steps' worth of history, long ago
+        st = ControllerState()
+        _stamp(st, k)
+        state_pub.publish(st)
+    out = str(tmp_path / 'late')
+    duration = 2.0
+    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+               PYTHONUNBUFFERED='1')
+    proc = subprocess.Popen(
+        _record_command() + ['-o', out, '--duration', str(duration), '--no-config',
+                             '/joint_states', '/tde_fuzzy_controller/state',
+                             '/effort_controller/commands'],
+        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    published = {}  # step -> wall time (monotonic) of its publication
+    matched = {}
+
+    def spin(seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.002)
+
+    try:
+        end = time.monotonic() + 20.0
+
+        def both_matched() -> bool:
+            return bool(state_pub.get_subscription_count() and cmd_pub.get_subscription_count())
+
+        while time.monotonic() < end and not both_matched():
+            spin(0.01)
+        assert both_matched()
+        matched['state'] = time.monotonic()
+        k = 1000  # the live session, 1.9 s of stamps after the history
+        js_pub = None
+        while proc.poll() is None and time.monotonic() < end + 10.0:
+            now = time.monotonic()
+            if js_pub is None and now - matched['state'] > 1.5:
+                js_pub = node.create_publisher(JointState, '/joint_states',
+                                               QoSProfile(depth=100))
+            if js_pub is not None and 'js' not in matched and js_pub.get_subscription_count():
+                matched['js'] = now
+            if js_pub is not None:
+                js = JointState(name=JOINTS, position=[0.0] * 3)
+                _stamp(js, k)
+                js_pub.publish(js)
+            st = ControllerState()
+            _stamp(st, k)
+            state_pub.publish(st)
+            cmd_pub.publish(Float64MultiArray(data=[float(k)] * 3))
+            published[k] = now
+            k += 1
+            spin(0.005)
+        output, _ = proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+    assert proc.returncode == 0, output
+    assert 'js' in matched, 'stopped before the late topic was matched:\n' + output
+    assert 'recording began' in output, output
+    messages, *_ = _decode_independently(os.path.join(out, 'late.mcap'))
+    steps = {name: [(t - 10**9) // PERIOD_NS for t, _ in v] for name, v in messages.items()}
+    # No message of the earlier session: the bag begins with the live data.
+    assert min(steps['/tde_fuzzy_controller/state']) >= 1000, steps
+    for name, key in (('/tde_fuzzy_controller/state', 'state'), ('/joint_states', 'js')):
+        first = published[min(steps[name])]
+        assert first - matched[key] <= 0.5, (name, first - matched[key])
+    # --duration counted from the last match: the late topic has all of it.
+    js_steps = steps['/joint_states']
+    span = published[max(js_steps)] - published[min(js_steps)]
+    assert span >= duration - 0.3, (span, output)

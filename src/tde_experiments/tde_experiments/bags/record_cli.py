@@ -3,7 +3,7 @@
 
     record -o OUTDIR [--duration S] [--all | TOPIC ...] [--storage {mcap,sqlite3}]
            [--time-source {header,receive}] [--use-sim-time] [--depth N]
-           [--config-from NODE | --no-config] [--ros-args ...]
+           [--config-from NODE | --no-config] [--wait S] [--keep-history] [--ros-args ...]
 
 Records the given topics (their types are discovered from the graph; a topic that has no
 publisher yet is subscribed as soon as one appears) or, with ``--all``, every topic that
@@ -11,6 +11,15 @@ appears, into the bag directory OUTDIR (mcap storage, the Jazzy default; it must
 until ``--duration`` wall-clock seconds have passed or Ctrl-C (SIGINT) or SIGTERM. Then the bag
 is closed cleanly (index, metadata.yaml) and the message count of every topic is printed. The
 bag opens in ``ros2 bag info`` / ``ros2 bag play`` and in ``report``.
+
+``--duration`` counts from the moment the recording has begun: every requested topic
+subscribed and matched to a publisher (each topic is written from its own match on, the
+earlier ones a little longer), or, if some never appear, ``--wait`` seconds after start-up
+(they are still subscribed when they appear); with ``--all``, from the first look at the
+graph. The summary says when that was, and each topic's span of bag time: with header stamps
+in sim time that span is simulated time, which in a real-time simulation that stalls runs
+slower than the wall clock. Transient-local history of stamped topics from before the
+recording is not recorded (``--keep-history`` records it; :mod:`tde_experiments.bags.recorder`).
 
 Bag timestamps are the messages' header stamps (sim time in sim-time runs), see
 :mod:`tde_experiments.bags.recorder`; ``--time-source receive`` gives rosbag2's receive time.
@@ -89,17 +98,29 @@ class _ParameterProbe:
             pass
 
 
-def _print_counts(recorder, elapsed: float) -> None:
+def _all_matched(recorder) -> bool:
+    """Return True once no requested topic is pending and each has a matched publisher."""
+    return not recorder.pending and all(recorder.matched().values())
+
+
+def _print_counts(recorder, began: float, elapsed: float) -> None:
     counts = recorder.counts
     types = recorder.topics
+    timing = recorder.timing
     width = max([len('topic')] + [len(t) for t in counts])
-    print(f'\n{"topic":<{width}}  {"messages":>9}  type')
+    print(f'\n{"topic":<{width}}  {"messages":>9}  {"first [s]":>9}  {"bag span [s]":>12}  type')
     for name in sorted(counts):
-        print(f'{name:<{width}}  {counts[name]:>9}  {types[name]}')
+        t = timing[name]
+        # First message in wall time from the start of the recording; span in bag time.
+        first = f'{t.first_message - began:+9.3f}' if t.first_message is not None else \
+            f'{"-":>9}'
+        span = f'{(t.last_stamp_ns - t.first_stamp_ns) * 1e-9:12.3f}' \
+            if t.first_stamp_ns is not None else f'{"-":>12}'
+        print(f'{name:<{width}}  {counts[name]:>9}  {first}  {span}  {types[name]}')
     total = sum(counts.values())
     rate = total / elapsed if elapsed > 0 else 0.0
-    print(f'\n{total} messages on {len(counts)} topics in {elapsed:.2f} s of wall time '
-          f'({rate:.0f} msg/s) -> {recorder.path}')
+    print(f'\n{total} messages on {len(counts)} topics in {elapsed:.2f} s of wall time from '
+          f'the start of the recording ({rate:.0f} msg/s) -> {recorder.path}')
     for name in recorder.pending:
         print(f'record: warning: {name} never appeared in the graph; not recorded',
               file=sys.stderr)
@@ -142,6 +163,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                         help='store no run configuration')
     parser.add_argument('--include-hidden', action='store_true',
                         help='with --all, also record hidden topics')
+    parser.add_argument('--wait', type=float, default=10.0, metavar='S',
+                        help='begin the recording (and the --duration) at the latest S s '
+                             'after start-up even if some topics have no publisher yet '
+                             '(default 10)')
+    parser.add_argument('--keep-history', action='store_true',
+                        help='also record the transient-local history of stamped topics '
+                             'from before the recording (at its header stamps)')
     parser.add_argument('--executor', choices=EXECUTORS, default='events',
                         help='rclpy executor, as the nodes\' executor parameter (default: '
                              'the events executor, ~3x faster)')
@@ -150,6 +178,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         parser.error('give topics to record or --all')
     if args.duration is not None and not args.duration > 0:
         parser.error('--duration must be > 0')
+    if not args.wait >= 0:
+        parser.error('--wait must be >= 0')
     if os.path.exists(args.output):
         print(f'record: error: {args.output} exists already; choose a new directory',
               file=sys.stderr)
@@ -180,9 +210,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             overrides.append(Parameter('use_sim_time', Parameter.Type.BOOL, True))
         node = rclpy.create_node('bag_recorder', context=context,
                                  parameter_overrides=overrides)
+        # A short discovery period: a topic found in the graph is subscribed within 0.1 s.
         recorder = BagRecorder(node, args.output, args.topics, all_topics=args.all,
                                storage=args.storage, time_source=args.time_source,
-                               depth=args.depth, include_hidden=args.include_hidden)
+                               depth=args.depth, include_hidden=args.include_hidden,
+                               discovery_period=0.1, keep_history=args.keep_history)
         executor = make_executor(args.executor, context)
         executor.add_node(node)
         if not args.no_config:
@@ -192,18 +224,30 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             executor.spin_once(timeout_sec=timeout)
 
         recorder.start()
-        started = time.monotonic()
+        launched = time.monotonic()
         what = 'all topics' if args.all else ', '.join(args.topics)
         limit = f' for {args.duration:g} s' if args.duration else ' (Ctrl-C to stop)'
         print(f'record: recording {what} to {args.output}{limit}', flush=True)
+        # The recording (and --duration) begins once every topic is matched: before the
+        # graph is known, a duration counted from start-up would be spent on discovery.
+        began = None if not args.all else launched
         while not stop.is_set():
-            remaining = None if args.duration is None else started + args.duration - \
-                time.monotonic()
+            now = time.monotonic()
+            if began is None and (_all_matched(recorder) or now - launched >= args.wait):
+                began = now
+                missing = [n for n in args.topics if recorder.resolve(n) in recorder.pending
+                           or not recorder.matched().get(recorder.resolve(n))]
+                note = f'; no publisher yet: {", ".join(missing)}' if missing else ''
+                print(f'record: recording began {began - launched:.2f} s after start-up'
+                      f'{note}', flush=True)
+            remaining = None if args.duration is None or began is None else \
+                began + args.duration - now
             if remaining is not None and remaining <= 0:
                 break
             spin_once(0.1 if remaining is None else min(0.1, remaining))
             if probe is not None and probe.values is None:
                 probe.poll()
+        started = launched if began is None else began
         elapsed = time.monotonic() - started
         if probe is not None:
             probe.refresh(spin_once, timeout=1.0)
@@ -211,7 +255,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                 recorder.set_run_config({'node': args.config_from,
                                          'parameters': probe.values})
         recorder.close()
-        _print_counts(recorder, elapsed)
+        _print_counts(recorder, started, elapsed)
         return 0
     except (OSError, ValueError, RuntimeError) as err:
         print(f'record: error: {err}', file=sys.stderr)

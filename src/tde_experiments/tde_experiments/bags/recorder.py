@@ -31,6 +31,17 @@ matters, and it is in the message. So, by default (``time_source='header'``):
 * if no stamped topic is recorded, or no stamped message ever arrives, those messages get
   their receive time (node clock).
 
+Transient-local history from before the recording (header mode): a publisher with transient
+local durability hands a new subscriber its last messages at once, published before the
+recorder subscribed, perhaps minutes earlier (the controller's ``~/state`` keeps 100, from
+whenever someone last subscribed). At their own stamps they would open the bag with a block
+of old messages and a gap, so that the live data seemed to start seconds late. So a stamped
+topic is subscribed with volatile durability: it is recorded from the subscription on
+(``keep_history=True`` adapts to the publishers as rosbag2 does and writes the history at its
+stamps). An unstamped topic still adapts: its history (a latched current value such as
+``/puma_sim/paused``) is stored at the first stamp, inside the recording. In receive mode
+every topic adapts, as in rosbag2 (history at its receive time, the start of the recording).
+
 Stamps before 1970 (negative seconds) are stored as 0. ``time_source='receive'`` gives the
 rosbag2 behaviour: the node's clock at reception (sim time if the node uses ``use_sim_time``).
 The choice is stored in the bag's ``custom_data`` as ``tde_fuzzy.time_source``. Either way
@@ -68,9 +79,9 @@ import re
 import struct
 import threading
 import time
-from typing import Iterable, Mapping, Optional, Sequence, Union
+from typing import Iterable, Mapping, NamedTuple, Optional, Sequence, Union
 
-__all__ = ['MAX_HELD', 'RUN_CONFIG_KEY', 'TIME_SOURCE_KEY', 'BagRecorder',
+__all__ = ['MAX_HELD', 'RUN_CONFIG_KEY', 'TIME_SOURCE_KEY', 'BagRecorder', 'TopicTiming',
            'message_definition', 'normalize_type_name', 'type_hash']
 
 #: custom_data key of the run configuration (a JSON object).
@@ -253,10 +264,20 @@ def _rosbags_qos(profile):
         avoid_ros_namespace_conventions=bool(profile.avoid_ros_namespace_conventions))
 
 
-class _Topic:
-    """One recorded topic: its subscription, bag connection and count."""
+class TopicTiming(NamedTuple):
+    """When a topic was subscribed and its first message written (``time.monotonic()``)."""
 
-    __slots__ = ('name', 'type', 'stamped', 'subscription', 'connection', 'count')
+    subscribed: float
+    first_message: Optional[float]
+    first_stamp_ns: Optional[int]
+    last_stamp_ns: Optional[int]
+
+
+class _Topic:
+    """One recorded topic: its subscription, bag connection, count and timing."""
+
+    __slots__ = ('name', 'type', 'stamped', 'subscription', 'connection', 'count',
+                 'subscribed', 'first_message', 'first_stamp', 'last_stamp')
 
     def __init__(self, name: str, type_name: str, stamped: bool):
         self.name = name
@@ -265,6 +286,10 @@ class _Topic:
         self.subscription = None
         self.connection = None
         self.count = 0
+        self.subscribed = time.monotonic()
+        self.first_message: Optional[float] = None
+        self.first_stamp: Optional[int] = None
+        self.last_stamp: Optional[int] = None
 
 
 class BagRecorder:
@@ -300,6 +325,10 @@ class BagRecorder:
         Topic names never recorded (with ``all_topics``).
     discovery_period : float
         Wall-clock seconds between graph look-ups for topics still to be subscribed.
+    keep_history : bool
+        Header mode: subscribe to stamped topics transient-local too if their publishers
+        are, and write their history from before the recording at its stamps (see the module
+        documentation); by default they are subscribed volatile.
 
     Examples
     --------
@@ -324,7 +353,7 @@ class BagRecorder:
                  run_config: Optional[Mapping] = None,
                  custom_data: Optional[Mapping[str, str]] = None,
                  include_hidden: bool = False, exclude: Iterable[str] = (),
-                 discovery_period: float = 0.25):
+                 discovery_period: float = 0.25, keep_history: bool = False):
         if storage not in ('mcap', 'sqlite3'):
             raise ValueError(f'storage: expected mcap or sqlite3, got {storage!r}')
         if time_source not in ('header', 'receive'):
@@ -342,6 +371,7 @@ class BagRecorder:
         self._include_hidden = bool(include_hidden)
         self._exclude = {self._resolve(t) for t in exclude}
         self._period = float(discovery_period)
+        self._keep_history = bool(keep_history)
         self._requested: dict[str, Optional[str]] = {}
         for item in topics:
             if isinstance(item, str):
@@ -398,9 +428,29 @@ class BagRecorder:
                 if name not in self._topics and name not in self._skipped]
 
     @property
+    def timing(self) -> dict[str, TopicTiming]:
+        """Return, per subscribed topic, when it was subscribed and first written."""
+        return {name: TopicTiming(t.subscribed, t.first_message, t.first_stamp, t.last_stamp)
+                for name, t in self._topics.items()}
+
+    def matched(self) -> dict[str, int]:
+        """Return, per subscribed topic, the number of publishers matched now."""
+        counts = {}
+        for name, topic in self._topics.items():
+            try:
+                counts[name] = topic.subscription.get_publisher_count()
+            except Exception:  # noqa: B902 -- destroyed at close
+                counts[name] = 0
+        return counts
+
+    @property
     def skipped(self) -> dict[str, str]:
         """Return topics that cannot be recorded, with the reason."""
         return dict(self._skipped)
+
+    def resolve(self, name: str) -> str:
+        """Return the full name of a topic, as the recorder keys it."""
+        return self._resolve(name)
 
     def set_run_config(self, config: Mapping) -> None:
         """
@@ -512,7 +562,7 @@ class BagRecorder:
         return f'{namespace}/{name}'
 
     def _subscribe(self, name: str, type_name: str) -> None:
-        from rclpy.qos import QoSProfile
+        from rclpy.qos import DurabilityPolicy, QoSProfile
         try:
             msg_class = _message_class(type_name)
             stamped = _is_stamped(type_name, msg_class)
@@ -523,6 +573,9 @@ class BagRecorder:
         topic = _Topic(name, normalize_type_name(type_name), stamped)
         self._stamped_topics += stamped
         reliability, durability = self._qos_for(name)
+        if stamped and self._time_source == 'header' and not self._keep_history:
+            # History from before the recording would land before it, at its old stamps.
+            durability = DurabilityPolicy.VOLATILE
         qos = QoSProfile(depth=self._depth, reliability=reliability, durability=durability)
         callback = self._callback(topic)
         self._topics[name] = topic
@@ -609,6 +662,10 @@ class BagRecorder:
         if topic.connection is None:
             self._connect(topic)
         writer.write(topic.connection, stamp, data)
+        if not topic.count:
+            topic.first_message = time.monotonic()
+            topic.first_stamp = stamp
+        topic.last_stamp = stamp
         topic.count += 1
 
     def _flush_held(self) -> None:
