@@ -124,3 +124,36 @@ def test_export_fis_from_a_params_yaml(tmp_path):
     assert dict(config.input_sets)['Zero'] == (-0.2, 0.0, 0.2)
     assert config == FisConfig.paper(input_sets=tuple(
         (n, (-0.2, 0.0, 0.2) if n == 'Zero' else p) for n, p in FisConfig.paper().input_sets))
+
+
+def _installed_config(name: str) -> str:
+    """Return the path of a file of the controller's installed config/ folder."""
+    import os
+
+    from ament_index_python.packages import get_package_share_directory
+    return os.path.join(get_package_share_directory('tde_fuzzy_controller'), 'config', name)
+
+
+def test_the_projects_own_controller_yaml_and_its_export(tmp_path):
+    # The README's command on the shipped file (it has fis.file: '' beside the fis.* values).
+    from tde_fuzzy_controller.fuzzy.fis_io import read_fis
+    exported = tmp_path / 'from_yaml.fis'
+    out = _run(tmp_path, '--params', _installed_config('controller.yaml'),
+               '--export-fis', str(exported))
+    _, rows = _read_csv(out / 'fis_surface.csv')
+    fis = MamdaniFis(FisConfig.paper())
+    np.testing.assert_allclose(rows[:, 1], [fis.evaluate(v) for v in rows[:, 0]], atol=1e-15)
+    assert read_fis(exported) == FisConfig.paper()
+    assert read_fis(_installed_config('paper.fis')) == FisConfig.paper()
+
+
+def test_fis_file_in_the_params_wins_as_in_the_controller(tmp_path):
+    write_fis(FisConfig.paper(defuzzifier='centroid_101'), tmp_path / 'tuned.fis')
+    params = tmp_path / 'controller.yaml'
+    # Relative to the YAML (the test runs elsewhere); the fis.* value beside it is ignored.
+    params.write_text('tde_fuzzy_controller:\n  ros__parameters:\n    fis:\n'
+                      '      file: tuned.fis\n      input:\n        Zero: [-0.2, 0.0, 0.2]\n')
+    _, rows = _read_csv(_run(tmp_path, '--params', str(params)) / 'fis_surface.csv')
+    assert rows[1, 1] == pytest.approx(-168.8 / 195, abs=1e-15)     # MATLAB's centroid
+    params.write_text('tde_fuzzy_controller:\n  ros__parameters:\n    fis:\n      file: 3\n')
+    assert main(['--params', str(params), '--out-dir', str(tmp_path / 'o')]) == 1

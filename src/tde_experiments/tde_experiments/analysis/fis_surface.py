@@ -15,7 +15,8 @@ Writes, in DIR (default: the current directory):
 
 The FIS is the paper's unless ``--fis`` (a MATLAB .fis file) or ``--params`` (the
 controller's parameter YAML, ``tde_fuzzy_controller: ros__parameters: fis: ...``; missing
-``fis`` keys take the paper's values) is given. Prints the paths it wrote.
+``fis`` keys take the paper's values; a non-empty ``fis.file`` loads that .fis file instead,
+as the controller does) is given. Prints the paths it wrote.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ import numpy as np
 
 from tde_fuzzy_controller.fuzzy.fis import FisConfig, MamdaniFis, membership
 from tde_fuzzy_controller.fuzzy.fis_io import from_parameters, read_fis, write_fis
-from tde_fuzzy_controller.ros.parameters import flatten_parameters
+from tde_fuzzy_controller.ros.parameters import FIS_FILE, flatten_parameters
 
 __all__ = ['main', 'load_parameters_yaml', 'surface_table']
 
@@ -52,7 +53,10 @@ def load_parameters_yaml(path: str) -> FisConfig:
 
     The parameters are looked up under ``tde_fuzzy_controller`` (or ``/tde_fuzzy_controller``
     or ``/**``) then ``ros__parameters``; nested keys become dotted names. Missing ``fis``
-    keys take the paper's values. Raises ValueError if the node has no parameters there.
+    keys take the paper's values. As in the controller, a non-empty ``fis.file`` defines the
+    FIS and the other ``fis.*`` values are ignored; a relative path is looked up from the
+    current directory, then from the YAML's. Raises ValueError if the node has no parameters
+    there, OSError or ValueError for a bad ``.fis`` file.
     """
     import yaml
 
@@ -62,6 +66,13 @@ def load_parameters_yaml(path: str) -> FisConfig:
         section = tree.get(node) if isinstance(tree, dict) else None
         if isinstance(section, dict) and isinstance(section.get('ros__parameters'), dict):
             params = flatten_parameters(section['ros__parameters'])
+            # fis.file is the node's own parameter, not one of the FIS's (from_parameters).
+            fis_file = params.pop(FIS_FILE, '')
+            if not isinstance(fis_file, str):
+                raise ValueError(f'{FIS_FILE}: expected a string, got {fis_file!r}')
+            if fis_file:
+                beside = os.path.join(os.path.dirname(os.path.abspath(path)), fis_file)
+                return read_fis(fis_file if os.path.exists(fis_file) else beside)
             return from_parameters({k: v for k, v in params.items() if k.startswith('fis.')})
     raise ValueError(f'{path}: no {NODE}: ros__parameters: section')
 
