@@ -1,1 +1,1 @@
-../src/tde_fuzzy_controller/config/experiment.yaml
+../src/tde_experiments/config/experiment.yaml
