@@ -35,8 +35,8 @@ from tde_fuzzy_controller.fuzzy.matlab import read_fis
 from tde_ros_utils.parameter_schema import load_schema
 
 __all__ = ['FIS_FILE', 'PREFIX', 'SCHEMA', 'declare_fis_parameters', 'file_values',
-           'fis_parameters', 'from_parameters', 'mirror_fis_file', 'parameter_message', 'parameter_name',
-           'to_parameters']
+           'fis_parameters', 'from_parameters', 'mirror_fis_file', 'parameter_message',
+           'parameter_name', 'to_parameters']
 
 #: Namespace of the FIS parameters.
 PREFIX = 'fis.'
