@@ -1,13 +1,10 @@
 """Node tests of puma_sim with rclpy in-process: lockstep stepping, bad commands, reset."""
 
-import os
 import time
+from types import SimpleNamespace
 
-import domain_coordinator
 import numpy as np
 import pytest
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -15,53 +12,33 @@ from std_msgs.msg import Float64MultiArray
 from puma_sim_bridge.node import PumaSimNode
 from tde_msgs.msg import GroundTruth
 from tde_msgs.srv import ResetSimulation
+from tde_ros_utils.testing import RosTestHarness
 
 
 @pytest.fixture
 def harness(request):
     """Start the simulator node and a peer that commands it and records its output."""
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     overrides = getattr(request, 'param', {})
-    context = rclpy.Context()
-    domain = domain_coordinator.domain_id()  # a free ROS_DOMAIN_ID, reserved
-    rclpy.init(context=context, domain_id=domain.__enter__())
-    node = PumaSimNode(context=context, parameter_overrides=[
-        Parameter(k, value=v) for k, v in overrides.items()])
-    peer = rclpy.create_node('peer', context=context)
-    states, truths = [], []
-    peer.create_subscription(JointState, '/joint_states', states.append, 100)
-    peer.create_subscription(GroundTruth, '/puma_sim/ground_truth', truths.append, 100)
-    pub = peer.create_publisher(Float64MultiArray, '/effort_controller/commands', 10)
-    reset = peer.create_client(ResetSimulation, '/puma_sim/reset')
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    executor.add_node(peer)
+    with RosTestHarness() as ros:
+        node = ros.add(PumaSimNode(context=ros.context, parameter_overrides=[
+            Parameter(k, value=v) for k, v in overrides.items()]))
+        peer = ros.create_node('peer')
+        states, truths = [], []
+        peer.create_subscription(JointState, '/joint_states', states.append, 100)
+        peer.create_subscription(GroundTruth, '/puma_sim/ground_truth', truths.append, 100)
+        pub = peer.create_publisher(Float64MultiArray, '/effort_controller/commands', 10)
 
-    def spin_until(predicate, timeout=5.0):
-        end = time.monotonic() + timeout
-        while time.monotonic() < end and not predicate():
-            executor.spin_once(timeout_sec=0.01)
-        return predicate()
+        def command(values):
+            before = len(states)
+            msg = Float64MultiArray()
+            msg.data = [float(v) for v in values]
+            pub.publish(msg)
+            return ros.spin_until(lambda: len(states) > before, timeout=0.5)
 
-    def command(values):
-        before = len(states)
-        msg = Float64MultiArray()
-        msg.data = [float(v) for v in values]
-        pub.publish(msg)
-        return spin_until(lambda: len(states) > before, timeout=0.5)
-
-    class H:
-        pass
-    h = H()
-    h.node, h.states, h.truths, h.command, h.spin_until = node, states, truths, command, \
-        spin_until
-    h.reset, h.executor = reset, executor
-    yield h
-    executor.shutdown()
-    node.destroy_node()
-    peer.destroy_node()
-    rclpy.shutdown(context=context)
-    domain.__exit__(None, None, None)
+        yield SimpleNamespace(
+            node=node, states=states, truths=truths, command=command,
+            spin_until=ros.spin_until,
+            reset=peer.create_client(ResetSimulation, '/puma_sim/reset'))
 
 
 def _stamp(msg):

@@ -5,13 +5,10 @@ The relay runs between a fake lockstep simulator and a fake controller, all thre
 this process on a reserved ROS_DOMAIN_ID.
 """
 
-import os
 import time
 
-import domain_coordinator
 import pytest
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -19,6 +16,7 @@ from std_msgs.msg import Float64MultiArray
 
 from tde_experiments.faults.relay_node import FaultRelayNode, main
 from tde_experiments.faults.injector import FaultConfig, FaultInjector
+from tde_ros_utils.testing import RosTestHarness
 
 PERIOD_NS = 2_000_000
 JOINTS = ['waist', 'shoulder', 'elbow']
@@ -130,41 +128,9 @@ class FakeController:
 @pytest.fixture
 def ros():
     """Provide a context on a reserved domain, an executor, and the nodes added to it."""
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    domain = domain_coordinator.domain_id()  # a free ROS_DOMAIN_ID, reserved
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=domain.__enter__())
-    executor = SingleThreadedExecutor(context=context)
-    nodes = []
-
-    class Ros:
-        def __init__(self):
-            self.context = context
-            self.domain = domain
-            self.polls = []
-
-        def add(self, node):
-            nodes.append(node)
-            executor.add_node(node)
-            return node
-
-        def spin_until(self, predicate, timeout):
-            end = time.monotonic() + timeout
-            while time.monotonic() < end and not predicate():
-                executor.spin_once(timeout_sec=0.005)
-                for poll in self.polls:
-                    poll()
-            return predicate()
-
-        def spin_for(self, seconds):
-            self.spin_until(lambda: False, seconds)
-
-    yield Ros()
-    executor.shutdown()
-    for node in nodes:
-        node.destroy_node()
-    rclpy.shutdown(context=context)
-    domain.__exit__(None, None, None)
+    # The fake simulator's poll runs between callbacks: a short spin step keeps it prompt.
+    with RosTestHarness(spin_step=0.005) as harness:
+        yield harness
 
 
 def closed_loop(ros, n, **params):

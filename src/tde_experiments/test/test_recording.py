@@ -1,11 +1,12 @@
 """
-Bag round trip of BagRecorder and the ``record`` executable (rclpy in-process, domain 43).
+Bag round trip of BagRecorder and the ``record`` executable (rclpy in-process, reserved domain).
 
 Known messages of every recorded type are published, recorded, and read back with an
 independent reader (the ``mcap`` and ``mcap_ros2`` packages, decoding with the schemas embedded
 in the file) and with :mod:`tde_experiments.bags.reader`.
 """
 
+import functools
 import json
 import os
 import signal
@@ -14,11 +15,9 @@ import subprocess
 import sys
 import time
 
-import domain_coordinator
 import numpy as np
 import pytest
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -29,10 +28,8 @@ from tde_experiments.bags.reader import read_bag
 from tde_experiments.bags.recorder import (BagRecorder, message_definition, RUN_CONFIG_KEY,
                                            TIME_SOURCE_KEY, type_hash)
 from tde_msgs.msg import ControllerState, GroundTruth
+from tde_ros_utils.testing import RosTestHarness
 
-# A free ROS_DOMAIN_ID, reserved machine-wide for the life of this test process.
-_RESERVATION = domain_coordinator.domain_id()
-DOMAIN = _RESERVATION.__enter__()
 JOINTS = ['waist', 'shoulder', 'elbow']
 TOPICS = [('/joint_states', 'sensor_msgs/msg/JointState'),
           ('/effort_controller/commands', 'std_msgs/msg/Float64MultiArray'),
@@ -113,27 +110,12 @@ class Peer:
 
 @pytest.fixture
 def ros():
-    """Yield (context, recorder node, peer, spin_until) on this suite's ROS domain."""
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=DOMAIN)
-    node = rclpy.create_node('recording_test_recorder', context=context)
-    peer = Peer(context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    executor.add_node(peer.node)
-
-    def spin_until(predicate, timeout=10.0):
-        end = time.monotonic() + timeout
-        while time.monotonic() < end and not predicate():
-            executor.spin_once(timeout_sec=0.01)
-        return predicate()
-
-    yield context, node, peer, spin_until
-    executor.shutdown()
-    peer.node.destroy_node()
-    node.destroy_node()
-    rclpy.shutdown(context=context)
+    """Yield the harness (RosTestHarness), the recorder node, the peer and spin_until."""
+    with RosTestHarness() as harness:
+        node = harness.create_node('recording_test_recorder')
+        peer = Peer(harness.context)
+        harness.add(peer.node)
+        yield harness, node, peer, functools.partial(harness.spin_until, timeout=10.0)
 
 
 def _record_lockstep(recorder, peer, spin_until, steps=STEPS):
@@ -185,7 +167,7 @@ def test_message_definition_has_the_msg_files_and_their_dependencies():
 
 
 def test_round_trip_with_an_independent_mcap_reader(ros, tmp_path):
-    context, node, peer, spin_until = ros
+    _, node, peer, spin_until = ros
     out = str(tmp_path / 'bag')
     recorder = BagRecorder(node, out, TOPICS, run_config=CONFIG)
     _record_lockstep(recorder, peer, spin_until)
@@ -273,7 +255,7 @@ def test_round_trip_with_an_independent_mcap_reader(ros, tmp_path):
 
 
 def test_sqlite3_storage_has_the_definitions_too(ros, tmp_path):
-    context, node, peer, spin_until = ros
+    _, node, peer, spin_until = ros
     out = str(tmp_path / 'bag_db3')
     recorder = BagRecorder(node, out, TOPICS, storage='sqlite3', run_config=CONFIG)
     _record_lockstep(recorder, peer, spin_until, steps=5)
@@ -287,7 +269,7 @@ def test_sqlite3_storage_has_the_definitions_too(ros, tmp_path):
 
 
 def test_a_topic_of_an_unknown_type_is_skipped_not_waited_for(ros, tmp_path):
-    context, node, peer, spin_until = ros
+    _, node, peer, spin_until = ros
     recorder = BagRecorder(node, str(tmp_path / 'bag'),
                            TOPICS[:1] + [('/odd', 'no_such_pkg/msg/Odd')])
     recorder.start()
@@ -301,7 +283,7 @@ def test_a_topic_of_an_unknown_type_is_skipped_not_waited_for(ros, tmp_path):
 
 
 def test_a_bag_is_never_overwritten(ros, tmp_path):
-    context, node, peer, spin_until = ros
+    _, node, peer, spin_until = ros
     with pytest.raises(FileExistsError):
         BagRecorder(node, str(tmp_path), TOPICS)
     with pytest.raises(ValueError, match='nothing to record'):
@@ -321,10 +303,10 @@ def _record_command() -> list:
 
 
 def test_record_executable_discovers_types_and_stops_cleanly_on_ctrl_c(ros, tmp_path):
-    context, node, peer, spin_until = ros
+    harness, node, peer, spin_until = ros
     out = str(tmp_path / 'cli_bag')
-    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-               PYTHONUNBUFFERED='1')
+    env = dict(os.environ, ROS_DOMAIN_ID=str(harness.domain_id),
+               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
     proc = subprocess.Popen(
         _record_command() + ['-o', out, '/joint_states', '/tde_fuzzy_controller/state',
                              '/effort_controller/commands', '--no-config'],
@@ -359,14 +341,16 @@ def test_record_executable_discovers_types_and_stops_cleanly_on_ctrl_c(ros, tmp_
 
 def test_record_executable_stops_after_its_duration(tmp_path):
     out = str(tmp_path / 'short')
-    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    started = time.monotonic()
-    done = subprocess.run(_record_command() + ['-o', out, '--duration', '1', '--all',
-                                               '--no-config'],
-                          env=env, capture_output=True, text=True, timeout=30)
-    assert done.returncode == 0, done.stdout + done.stderr
-    assert time.monotonic() - started < 20
-    assert os.path.exists(os.path.join(out, 'metadata.yaml'))
-    again = subprocess.run(_record_command() + ['-o', out, '--all'], env=env,
-                           capture_output=True, text=True, timeout=30)
+    with RosTestHarness() as harness:  # only for its reserved domain: --all records anything
+        env = dict(os.environ, ROS_DOMAIN_ID=str(harness.domain_id),
+                   ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+        started = time.monotonic()
+        done = subprocess.run(_record_command() + ['-o', out, '--duration', '1', '--all',
+                                                   '--no-config'],
+                              env=env, capture_output=True, text=True, timeout=30)
+        assert done.returncode == 0, done.stdout + done.stderr
+        assert time.monotonic() - started < 20
+        assert os.path.exists(os.path.join(out, 'metadata.yaml'))
+        again = subprocess.run(_record_command() + ['-o', out, '--all'], env=env,
+                               capture_output=True, text=True, timeout=30)
     assert again.returncode == 1 and 'exists already' in again.stderr

@@ -1,21 +1,18 @@
 """Node tests of tde_fuzzy_controller with rclpy in-process (no other process)."""
 
-import os
 import time
 from typing import Callable, NamedTuple
 
-import domain_coordinator
 import fake_arm
 import numpy as np
 import pytest
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from tde_fuzzy_controller.ros.controller_node import TdeFuzzyControllerNode
 from tde_msgs.msg import ControllerState
+from tde_ros_utils.testing import RosTestHarness
 
 JOINTS = ['waist', 'shoulder', 'elbow']
 
@@ -45,30 +42,23 @@ def harness(request):
     the watchdog tests set it. After the test every published command is checked: finite
     and within the default effort limits.
     """
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     overrides = {'state_timeout': 5.0, **getattr(request, 'param', {})}
-    context = rclpy.Context()
-    domain = domain_coordinator.domain_id()  # a free ROS_DOMAIN_ID, reserved
-    rclpy.init(context=context, domain_id=domain.__enter__())
-    node = TdeFuzzyControllerNode(context=context, parameter_overrides=[
-        Parameter(name, value=value) for name, value in overrides.items()])
-    peer = rclpy.create_node('peer', context=context)
+    with RosTestHarness() as ros:
+        yield from _harness(ros, overrides)
+
+
+def _harness(ros, overrides):
+    """Build the harness inside ``ros`` (RosTestHarness), yield it, check the torques."""
+    node = ros.add(TdeFuzzyControllerNode(context=ros.context, parameter_overrides=[
+        Parameter(name, value=value) for name, value in overrides.items()]))
+    peer = ros.create_node('peer')
     commands, states = [], []
     peer.create_subscription(Float64MultiArray, '/effort_controller/commands',
                              lambda m: commands.append(list(m.data)), 100)
     peer.create_subscription(ControllerState, '/tde_fuzzy_controller/state',
                              states.append, 100)
     pub = peer.create_publisher(JointState, '/joint_states', 10)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    executor.add_node(peer)
-
-    def spin_until(predicate, timeout=5.0):
-        import time
-        end = time.monotonic() + timeout
-        while time.monotonic() < end and not predicate():
-            executor.spin_once(timeout_sec=0.01)
-        return predicate()
+    spin_until = ros.spin_until
 
     # Wait for discovery between the two nodes.
     assert spin_until(lambda: pub.get_subscription_count() > 0 and
@@ -99,11 +89,6 @@ def harness(request):
     published = np.array(commands).reshape(-1, 3)
     assert np.isfinite(published).all(), 'a non-finite torque was published'
     assert (np.abs(published) <= LIMITS).all(), 'a torque beyond effort_limits was published'
-    executor.shutdown()
-    node.destroy_node()
-    peer.destroy_node()
-    rclpy.shutdown(context=context)
-    domain.__exit__(None, None, None)
 
 
 def test_first_state_is_answered_with_the_seeded_holding_torque(harness):
@@ -585,17 +570,9 @@ def test_invalid_parameter_sets_change_nothing_in_the_output(harness):
 
 def test_a_node_name_remap_renames_both_nodes_without_a_clash():
     """`-r __node:=arm` (or a launch file's name=) must not give two nodes named arm."""
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    context = rclpy.Context()
-    with domain_coordinator.domain_id() as domain:
-        rclpy.init(context=context, domain_id=domain,
-                   args=['controller', '--ros-args', '-r', '__node:=arm'])
-        node = TdeFuzzyControllerNode(context=context)
-        try:
-            assert node.get_name() == 'arm'
-            assert node._control.get_name() == 'arm_control'
-            assert node._state_pub.topic_name == '/arm/state'
-            assert node.has_parameter('law') and not node._control.has_parameter('law')
-        finally:
-            node.destroy_node()
-            rclpy.shutdown(context=context)
+    with RosTestHarness(args=['controller', '--ros-args', '-r', '__node:=arm']) as ros:
+        node = ros.add(TdeFuzzyControllerNode(context=ros.context))
+        assert node.get_name() == 'arm'
+        assert node._control.get_name() == 'arm_control'
+        assert node._state_pub.topic_name == '/arm/state'
+        assert node.has_parameter('law') and not node._control.has_parameter('law')

@@ -1,1 +1,1 @@
-"""Process set-up shared by the nodes of the workspace (executors, clean SIGINT/SIGTERM)."""
+"""Process set-up shared by the nodes of the workspace (executors, SIGINT/SIGTERM), tests."""
