@@ -5,7 +5,7 @@ VENV   ?= .venv
 RUN    := VENV=$(abspath $(VENV)) tools/ws_env.sh
 STAMP  := $(VENV)/.installed
 
-.PHONY: all setup build demo test bench lock clean distclean
+.PHONY: all setup build demo test test-unit bench lock clean distclean
 
 all: build
 
@@ -27,6 +27,24 @@ build: setup
 # The main job: the paper's comparison, every run recorded (results/<date-time>/).
 demo: build
 	$(RUN) install/tde_experiments/lib/tde_experiments/experiment
+
+# The ROS-free tier of every package's tests, from the sources (no colcon build; README,
+# Tests): rclpy and the messages are made unimportable, the tests marked node are left out.
+UNIT_PACKAGES := tde_ros_utils tde_fuzzy_controller puma_sim_bridge tde_experiments
+empty :=
+UNIT_PATH := $(subst $(empty) $(empty),:,$(addprefix $(CURDIR)/src/,$(UNIT_PACKAGES)) $(CURDIR)/tools)
+
+# One pytest per package (their test files share names), in parallel, longest first.
+UNIT_JOBS ?= $(shell nproc)
+UNIT_ORDER := tde_experiments tde_fuzzy_controller puma_sim_bridge tde_ros_utils
+
+test-unit: setup
+	$(MAKE) --no-print-directory -j$(UNIT_JOBS) --output-sync=target \
+	    $(addprefix unit-,$(UNIT_ORDER))
+
+unit-%:
+	cd src/$* && PYTHONPATH=$(UNIT_PATH) $(abspath $(VENV))/bin/python -m pytest -q \
+	    -p no:cacheprovider -p pytest_tiers test
 
 # Package tests through colcon (unit, node and linter tests), then the system tests that
 # run the nodes as separate processes over DDS.

@@ -9,6 +9,9 @@ import yaml
 from puma_sim_bridge.model import RobotParams
 from puma_sim_bridge.node import _NODE_PARAMETERS
 
+# Tier (README, Tests): needs ROS, the node's parameter declarations (rclpy).
+pytestmark = pytest.mark.node
+
 YAML = pathlib.Path(__file__).resolve().parents[1] / 'config' / 'simulator.yaml'
 
 

@@ -1,8 +1,10 @@
 """The simulator never imports the controller or the tooling (fresh-interpreter import)."""
 
+import pytest
 from tde_ros_utils.package_imports import import_all_without
 
 
+@pytest.mark.node  # the whole package includes the node: rclpy and the built messages
 def test_simulator_imports_neither_the_controller_nor_the_tooling():
     assert import_all_without('puma_sim_bridge',
                               ('tde_fuzzy_controller', 'tde_experiments')) > 1

@@ -14,6 +14,9 @@ from tde_msgs.msg import GroundTruth
 from tde_msgs.srv import ResetSimulation
 from tde_ros_utils.testing import RosTestHarness
 
+# Tier (README, Tests): needs ROS, nodes in-process over DDS.
+pytestmark = pytest.mark.node
+
 
 @pytest.fixture
 def harness(request):

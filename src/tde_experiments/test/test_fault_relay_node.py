@@ -18,6 +18,9 @@ from tde_experiments.faults.relay_node import FaultRelayNode, main
 from tde_experiments.faults.injector import FaultConfig, FaultInjector
 from tde_ros_utils.testing import RosTestHarness
 
+# Tier (README, Tests): needs ROS, nodes in-process over DDS.
+pytestmark = pytest.mark.node
+
 PERIOD_NS = 2_000_000
 JOINTS = ['waist', 'shoulder', 'elbow']
 Q0 = (0.1, 0.2, 0.3)

@@ -30,6 +30,9 @@ from tde_experiments.bags.recorder import (BagRecorder, message_definition, RUN_
 from tde_msgs.msg import ControllerState, GroundTruth
 from tde_ros_utils.testing import RosTestHarness
 
+# Tier (README, Tests): needs ROS, nodes in-process over DDS.
+pytestmark = pytest.mark.node
+
 JOINTS = ['waist', 'shoulder', 'elbow']
 TOPICS = [('/joint_states', 'sensor_msgs/msg/JointState'),
           ('/effort_controller/commands', 'std_msgs/msg/Float64MultiArray'),

@@ -20,7 +20,8 @@ ROS = ('rclpy', 'rcl_interfaces', 'std_msgs', 'sensor_msgs', 'std_srvs', 'tde_ms
 
 
 @pytest.mark.parametrize('layer, forbidden', [
-    ('tde_fuzzy_controller', NOT_ON_A_ROBOT),
+    # The whole package includes the node: rclpy and the built messages (tier node).
+    pytest.param('tde_fuzzy_controller', NOT_ON_A_ROBOT, marks=pytest.mark.node),
     ('tde_fuzzy_controller.core', NOT_ON_A_ROBOT + ROS),
     ('tde_fuzzy_controller.fuzzy', NOT_ON_A_ROBOT + ROS),
 ])

@@ -14,6 +14,9 @@ from tde_fuzzy_controller.ros.controller_node import TdeFuzzyControllerNode
 from tde_msgs.msg import ControllerState
 from tde_ros_utils.testing import RosTestHarness
 
+# Tier (README, Tests): needs ROS, nodes in-process over DDS.
+pytestmark = pytest.mark.node
+
 JOINTS = ['waist', 'shoulder', 'elbow']
 
 

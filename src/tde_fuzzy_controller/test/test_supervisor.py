@@ -47,6 +47,7 @@ def _running(config=CFG):
     return feed
 
 
+@pytest.mark.node  # the built message
 def test_modes_are_numbered_like_the_controller_state_message():
     from tde_msgs.msg import ControllerState as S
     assert (WAITING, RUNNING, FAULT, HOLDING) == \

@@ -1,6 +1,10 @@
 """The shared package imports none of the packages that use it."""
 
+import pytest
 from tde_ros_utils.package_imports import import_all_without
+
+# Tier (README, Tests): needs ROS, the package's spin and testing modules import rclpy.
+pytestmark = pytest.mark.node
 
 
 def test_shared_code_imports_no_project_package():

@@ -7,6 +7,8 @@ from std_msgs.msg import Float64MultiArray
 
 from tde_ros_utils.testing import RosTestHarness
 
+pytestmark = pytest.mark.node
+
 
 def test_two_harnesses_are_on_different_reserved_domains():
     with RosTestHarness() as a, RosTestHarness() as b:
