@@ -2,7 +2,6 @@
 
 import dataclasses
 import math
-import time
 
 import numpy as np
 import pybullet
@@ -533,18 +532,3 @@ def test_identical_runs_are_bit_identical():
     np.testing.assert_array_equal(_trajectory(m1), t1)
     m1.close()
     m2.close()
-
-
-def test_report_substep_cost(model):
-    # Printed only (run pytest -s to see it); not asserted.
-    n = 4000
-    tau = list(model.bias_torque())
-    start = time.perf_counter()
-    model.advance(tau, n)
-    rest = (time.perf_counter() - start) / n * 1e6
-    model.reset()
-    start = time.perf_counter()
-    for k in range(n):
-        model.step((12.0 * math.sin(k * 0.002), tau[1] + 9.0 * math.sin(k * 0.003), tau[2]))
-    moving = (time.perf_counter() - start) / n * 1e6
-    print(f'substep cost: {rest:.1f} us at rest (advance), {moving:.1f} us moving (step)')

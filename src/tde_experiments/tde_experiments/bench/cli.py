@@ -19,7 +19,8 @@ lockstep
     in one process without ROS.
 steps
     The controller step of every law for 3 joints: the core (reference + law), the node's
-    compute time and its whole callback without DDS; one physics substep.
+    compute time and its whole callback without DDS; one physics substep (at rest, moving,
+    and inside one ``advance``).
 scaling
     The same for n = 3, 6 and 12 joints on a generic state stream.
 choices
@@ -229,8 +230,10 @@ def main(argv: list[str] | None = None) -> int:
         out['steps'] = table
         sub = substep_us()
         out['substep_us'] = sub
-        print(f'    physics substep (0.5 ms, armature + friction): median {sub["median"]:.1f} '
-              f'us, p99 {sub["p99"]:.1f} us')
+        print('    physics substep (0.5 ms, armature + friction), median / p99 us: at rest '
+              f'{sub["rest"]["median"]:.1f} / {sub["rest"]["p99"]:.1f}, moving '
+              f'{sub["moving"]["median"]:.1f} / {sub["moving"]["p99"]:.1f}; in one advance() '
+              f'at rest {sub["advance_rest_mean"]:.1f} mean')
     if 'choices' in sections:
         from tde_experiments.bench.choices import round_trip_floor
         floor = {}

@@ -7,6 +7,7 @@ nothing: timing on a shared machine is reported, not tested.
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -127,17 +128,36 @@ def node_step_us(law: str, n: int = 3, samples: int = 20000) -> tuple[dict, dict
 
 
 def substep_us(samples: int = 20000) -> dict:
-    """Return percentiles of one physics substep of the simulator (armature + friction)."""
+    """
+    Return the cost of one physics substep of the simulator (armature + friction), us.
+
+    Three cases: ``rest`` and ``moving`` are percentiles of single ``step`` calls, the arm
+    held by its gravity torque (stuck: friction's sticking branch) or driven by slowly
+    varying torques (sliding); ``advance_rest`` is the mean per substep of one ``advance``
+    call of ``samples`` substeps at rest (the lockstep simulator's path, no per-call cost).
+    """
     from puma_sim_bridge.model import PumaModel, RobotParams
     with PumaModel(RobotParams()) as model:
         model.reset()
         tau = model.bias_torque()
-        out = np.zeros(samples)
+        rest = np.zeros(samples)
         for i in range(samples):
             t0 = time.perf_counter()
             model.step(tau)
-            out[i] = (time.perf_counter() - t0) * 1e6
-    return percentiles_us(out)
+            rest[i] = (time.perf_counter() - t0) * 1e6
+        model.reset()
+        t0 = time.perf_counter()
+        model.advance(tau, samples)
+        advance = (time.perf_counter() - t0) * 1e6 / samples
+        model.reset()
+        moving = np.zeros(samples)
+        for k in range(samples):
+            torque = (12.0 * math.sin(k * 0.002), tau[1] + 9.0 * math.sin(k * 0.003), tau[2])
+            t0 = time.perf_counter()
+            model.step(torque)
+            moving[k] = (time.perf_counter() - t0) * 1e6
+    return {'rest': percentiles_us(rest), 'moving': percentiles_us(moving),
+            'advance_rest_mean': advance}
 
 
 def in_process_loop(duration: float = 20.0, law: str = 'tde_fuzzy', period: float = 0.002,
