@@ -48,6 +48,7 @@ def _declared_tiers(path) -> set:
                 isinstance(t, ast.Name) and t.id == 'pytestmark' for t in node.targets):
             values = node.value.elts if isinstance(node.value, (ast.List, ast.Tuple)) \
                 else [node.value]
+            values = [v.func if isinstance(v, ast.Call) else v for v in values]
             return {v.attr for v in values if isinstance(v, ast.Attribute)}
     return set()
 
