@@ -5,7 +5,7 @@ VENV   ?= .venv
 RUN    := VENV=$(abspath $(VENV)) tools/ws_env.sh
 STAMP  := $(VENV)/.installed
 
-.PHONY: all setup build demo test test-unit bench lock clean distclean
+.PHONY: all setup build demo test test-unit bench faults-report lock clean distclean
 
 all: build
 
@@ -59,6 +59,11 @@ test: build
 bench: build
 	$(RUN) install/tde_experiments/lib/tde_experiments/bench $(BENCH_ARGS)
 	$(RUN) python benchmarks/fis_bench.py
+
+# The README's Faults table (each scenario once in lockstep); the system tests pin it.
+faults-report: build
+	$(RUN) install/tde_experiments/lib/tde_experiments/bench --sections faults \
+	    --json results/fault_injection.json
 
 lock:
 	rm -rf .lock-venv && $(PYTHON) -m venv .lock-venv

@@ -1,148 +1,99 @@
 """
 System tests: faults injected into the closed loop, in lockstep (deterministic), TDE-Fuzzy.
 
-Simulator, controller and (where the fault is on the wire) the fault relay run as separate
-processes. Each scenario runs the first target of the protocol (out to 30 deg and back,
-10 s) with the fault at t = 3 s while the arm moves (or all along), and records the peak
-tracking error and the recovery time:
-
-- peak error: max over joints and steps of |q_d - q| (true position), deg;
-- recovery time: the longest stretch of time, s, in which the controller was not RUNNING
-  (HOLDING or FAULT) or the error was outside the band 2 x the fault-free peak (the
-  fault-free run's own peak error defines what "recovered" means).
-
-Every scenario must keep every applied torque finite and inside the limits. The figures go
-to results/fault_injection.json (and the README's table).
+The scenarios and their figures (peak error, recovery time) are
+``tde_experiments.faults.scenarios``: simulator, controller and (where the fault is on the
+wire) the fault relay as separate processes, the fault at t = 3 s while the arm moves (or
+all along). Every scenario must keep every applied torque finite and inside the limits,
+and give the README's Faults table (``make faults-report`` writes it to
+results/fault_injection.json) within the bands below.
 """
-
-import json
-import math
-import os
 
 import numpy as np
 import pytest
 
-DURATION = 10.0
-ONSET = 3.0
-LAW = 'tde_fuzzy'
-_CONTROLLER = {'trajectory.targets_deg': [30.0]}
+from tde_experiments.faults.scenarios import (DURATION, figures, LAW, reference_band,
+                                              run_scenario, SCENARIOS)
 
-
-# The events run while the simulator is paused before its state stamped ONSET (pause_at):
-# each takes effect at that step exactly, so every run is the same.
-
-def _call_reset(loop):
-    from tde_msgs.srv import ResetSimulation
-    result = loop.call(ResetSimulation, '/puma_sim/reset',
-                       ResetSimulation.Request(initial_positions=[0.0, 0.0, 0.0]))
-    assert result.success, result.message
-
-
-def _set_payload(loop):
-    from rclpy.parameter import Parameter
-    from rcl_interfaces.srv import SetParameters
-    result = loop.call(SetParameters, '/puma_sim/set_parameters', SetParameters.Request(
-        parameters=[Parameter('payload_mass', value=3.0).to_parameter_msg()]))
-    assert result.results[0].successful, result.results[0].reason
-
-
-def _restart_controller(loop):
-    loop.kill('controller')
-    loop.start('controller')
-
-
-SCENARIOS = {
-    'none': {},
-    'drop_10_percent': {'relay': {'drop_fraction': 0.1, 'seed': 1}},
-    'delay_spikes_5ms': {'relay': {'delay_spike_period': 1.0,
-                                   'delay_spike_duration': 0.005}},
-    'controller_restart': {'events': [(ONSET, _restart_controller)]},
-    'simulator_reset': {'events': [(ONSET, _call_reset)]},
-    'payload_0_to_3kg': {'sim': {'payload_mass': 0.0}, 'events': [(ONSET, _set_payload)]},
-    'disturbance_pulse': {'relay': {'disturbance_start': ONSET, 'disturbance_duration': 0.1,
-                                    'disturbance_torque': [20.0, 20.0, 10.0]}},
-    'encoder_noise': {'relay': {'encoder_noise_std': 2e-5, 'seed': 2}},
+#: The README's Faults table: peak error [deg], recovery [s] (None: no fault), HOLDING and
+#: FAULT states. Lockstep makes every run the same to the digit here (the determinism tests
+#: below check four scenarios bit for bit), so a band only has to absorb what may differ on
+#: another machine (numpy or PyBullet build, CPU: the last bits of the physics). +-30 % is
+#: far inside what a broken restart or supervision gives (the restart with a phantom
+#: acceleration: 15-30 deg against 0.386) yet catches a change that makes a peak or a
+#: recovery a third worse. Recoveries are whole 2 ms steps, so their band is at least +-2
+#: periods (4 ms; 30 % of the 4 ms figures is less than one step). The state counts are
+#: counts: exact.
+TABLE = {
+    'none': (0.0071, None, 0, 0),
+    'drop_10_percent': (0.0450, 0.056, 0, 0),
+    'delay_spikes_5ms': (0.0083, 0.000, 0, 0),
+    'controller_restart': (0.386, 0.62, 0, 0),
+    'simulator_reset': (0.145, 0.47, 5, 3),
+    'payload_0_to_3kg': (0.0144, 0.004, 0, 0),
+    'disturbance_pulse': (0.0316, 0.066, 0, 0),
+    'encoder_noise': (0.0174, 0.004, 0, 0),
 }
+RELATIVE_BAND = 0.30
+RECOVERY_FLOOR_S = 0.004
+
+
+def _within(value, expected, floor=0.0):
+    half = max(RELATIVE_BAND * expected, floor)
+    return expected - half <= value <= expected + half
 
 
 @pytest.fixture(scope='module')
 def fault_runs():
     """Run each scenario once per session (cached); return name -> RunResult."""
-    from tde_experiments.harness import run_closed_loop
     cache = {}
 
     def run(name):
         if name not in cache:
-            spec = SCENARIOS[name]
-            cache[name] = run_closed_loop(
-                LAW, DURATION, sim_params=spec.get('sim'), controller_params=_CONTROLLER,
-                relay_params=spec.get('relay'), events=spec.get('events', ()),
-                wall_timeout=300.0)
+            cache[name] = run_scenario(name)
         return cache[name]
     return run
 
 
-def _figures(run, band_deg):
-    """Return (peak error, deg; longest stretch out of the band or in FAULT, s)."""
-    # The ground truth of the very last step may not have arrived when the run stopped.
-    have = ~np.isnan(run.true_error).any(axis=1)
-    err = np.degrees(np.max(np.abs(run.true_error[have]), axis=1))
-    t = run.t[have] - run.t[0]
-    peak = float(np.nanmax(err))
-    out = np.sort(np.concatenate([t[err > band_deg], run.fault_stamps - run.t[0],
-                                  run.hold_stamps - run.t[0]]))
-    if not out.size:
-        return peak, 0.0
-    breaks = np.flatnonzero(np.diff(out) > 0.0021)  # a step back in the band ends a stretch
-    starts = np.r_[out[0], out[breaks + 1]]
-    ends = np.r_[out[breaks], out[-1]]
-    return peak, float((ends - starts).max() + 0.002)
+def _check_figures(name, run, band):
+    peak, recovery = figures(run, band)
+    holds, faults = run.hold_stamps.size, run.fault_stamps.size
+    print(f'{name}: peak error {peak:.4f} deg, recovery {recovery:.3f} s, '
+          f'{holds} HOLDING and {faults} FAULT states')
+    want_peak, want_recovery, want_holds, want_faults = TABLE[name]
+    assert _within(peak, want_peak), (name, 'peak', peak, want_peak)
+    if want_recovery is not None:
+        assert _within(recovery, want_recovery, RECOVERY_FLOOR_S), \
+            (name, 'recovery', recovery, want_recovery)
+    assert (holds, faults) == (want_holds, want_faults), name
 
 
 def test_fault_free_run_is_the_reference(fault_runs):
     run = fault_runs('none')
     assert run.t[-1] - run.t[0] == pytest.approx(DURATION)
-    assert run.fault_stamps.size == 0 and run.hold_stamps.size == 0
-    peak = float(np.nanmax(np.abs(np.degrees(run.true_error))))
-    assert peak < 0.05
-    _record('none', peak, 0.0, 0, 0, 2.0 * peak)
+    _check_figures('none', run, reference_band(run))
 
 
 @pytest.mark.parametrize('name', [n for n in SCENARIOS if n != 'none'])
 def test_fault_is_survived_with_safe_torques(fault_runs, controller_params, name):
-    reference = fault_runs('none')
     run = fault_runs(name)
     limits = np.array(controller_params['effort_limits'])
     assert run.t[-1] - run.t[0] >= DURATION - 1e-9
     assert np.isfinite(run.applied_effort).all()
     assert (np.abs(run.applied_effort) <= limits + 1e-9).all()
     assert np.isfinite(run.effort).all() and (np.abs(run.effort) <= limits + 1e-9).all()
-    band = 2.0 * float(np.nanmax(np.abs(np.degrees(reference.true_error))))
-    peak, recovery = _figures(run, band)
-    print(f'{name}: peak error {peak:.4f} deg, recovery {recovery:.3f} s, '
-          f'{run.hold_stamps.size} HOLDING and {run.fault_stamps.size} FAULT states')
-    _record(name, peak, recovery, run.hold_stamps.size, run.fault_stamps.size, band)
-    # Bounded: the arm never leaves the neighbourhood of the reference, and comes back.
-    assert peak < 2.0, (name, peak)
-    assert recovery < 2.0, (name, recovery)
+    _check_figures(name, run, reference_band(fault_runs('none')))
     if name == 'simulator_reset':
         # The position jump is detected: hold, FAULT, then re-activation from the new pose.
-        assert run.hold_stamps.size > 0 and run.fault_stamps.size > 0
         assert run.hold_stamps.max() < run.fault_stamps.min()
-    elif name not in ('controller_restart',):
-        assert run.fault_stamps.size == 0 and run.hold_stamps.size == 0, name
 
 
 @pytest.mark.parametrize('name', ['drop_10_percent', 'controller_restart', 'simulator_reset',
                                   'payload_0_to_3kg'])
 def test_fault_runs_are_deterministic(fault_runs, name):
     """A second run of the scenario gives the same torques and errors, to the bit."""
-    from tde_experiments.harness import run_closed_loop
     first = fault_runs(name)
-    spec = SCENARIOS[name]
-    again = run_closed_loop(LAW, DURATION, sim_params=spec.get('sim'),
-                            controller_params=_CONTROLLER, relay_params=spec.get('relay'),
-                            events=spec.get('events', ()), wall_timeout=300.0)
+    again = run_scenario(name)
     n = min(len(first.t), len(again.t))  # the last step or two may be cut at the end
     assert n >= 0.9 * DURATION * 500  # RUNNING steps (a restart or a FAULT has fewer)
     np.testing.assert_array_equal(again.t[:n], first.t[:n])
@@ -154,24 +105,8 @@ def test_fault_runs_are_deterministic(fault_runs, name):
     np.testing.assert_array_equal(again.applied_effort[:m], first.applied_effort[:m])
 
 
-def _record(name, peak, recovery, holds, faults, band):
-    path = os.path.join('results', 'fault_injection.json')
-    os.makedirs('results', exist_ok=True)
-    data = {}
-    if os.path.exists(path):
-        with open(path) as f:
-            data = json.load(f)
-    data[name] = {'peak_error_deg': peak, 'recovery_time_s': recovery,
-                  'holding_states': int(holds), 'fault_states': int(faults),
-                  'band_deg': band,
-                  'law': LAW, 'duration_s': DURATION, 'onset_s': ONSET}
-    with open(path, 'w') as f:
-        json.dump(data, f, indent=2, sort_keys=True)
-    assert math.isfinite(peak)
-
-
 def test_events_need_lockstep():
     from tde_experiments.harness import run_closed_loop
+    restart = SCENARIOS['controller_restart']['events'][0][1]
     with pytest.raises(ValueError, match='lockstep'):
-        run_closed_loop(LAW, 1.0, sim_params={'mode': 'realtime'},
-                        events=[(0.5, _restart_controller)])
+        run_closed_loop(LAW, 1.0, sim_params={'mode': 'realtime'}, events=[(0.5, restart)])

@@ -27,6 +27,10 @@ choices
     What the defaults were chosen by: the DDS round-trip floor of two idle processes for
     each executor, publication mode and reliability, and the bare lockstep loop for each
     executor and publication mode (CPU per step of each process).
+faults (only when named)
+    The fault-injection scenarios of the README's Faults table in lockstep
+    (``tde_experiments.faults.scenarios``): peak error, recovery time, HOLDING and FAULT
+    states of each (``make faults-report``; ``test/test_fault_injection.py`` pins them).
 soak (only when named)
     ``--soak-duration`` s (default 600) in real time: resident memory of both processes
     over time and the late commands of every 1 s window (bursts).
@@ -54,8 +58,8 @@ from tde_experiments.bench.steps import (in_process_loop, law_step_us, node_step
 __all__ = ['lockstep_throughput', 'main']
 
 SECTIONS = ('machine', 'realtime', 'two_hosts', 'lockstep', 'steps', 'scaling', 'choices',
-            'soak')
-DEFAULT_SECTIONS = SECTIONS[:-1]
+            'faults', 'soak')
+DEFAULT_SECTIONS = SECTIONS[:-2]  # faults and soak only when named
 LAWS = ('tdc', 'tde_ivf', 'tde_tsm', 'tde_fuzzy')
 
 
@@ -257,6 +261,15 @@ def main(argv: list[str] | None = None) -> int:
             print(f'    {key:<30} {r["real_time_factor"]:.2f}x real time, '
                   f'{r["us_per_step"]:.0f} us per step; CPU us per step: {cpu}')
         out['choices'] = {'round_trip_us': floor, 'lockstep': loops}
+    if 'faults' in sections:
+        from tde_experiments.faults.scenarios import report
+        rows = report()
+        out['faults'] = rows
+        print(f'\n[faults] {len(rows)} scenarios in lockstep: peak error [deg], recovery [s], '
+              'HOLDING / FAULT states')
+        for name, row in rows.items():
+            print(f'    {name:<20} {row["peak_error_deg"]:.4f}  {row["recovery_time_s"]:.3f}  '
+                  f'{row["holding_states"]} / {row["fault_states"]}')
     if 'soak' in sections:
         r = measure_realtime(args.soak_duration, args.law)
         out['soak'] = r
