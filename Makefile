@@ -32,7 +32,8 @@ demo: build
 # Tests): rclpy and the messages are made unimportable, the tests marked node are left out.
 UNIT_PACKAGES := tde_ros_utils tde_fuzzy_controller puma_sim_bridge tde_experiments
 empty :=
-UNIT_PATH := $(subst $(empty) $(empty),:,$(addprefix $(CURDIR)/src/,$(UNIT_PACKAGES)) $(CURDIR)/tools)
+UNIT_DIRS := $(addprefix $(CURDIR)/src/,$(UNIT_PACKAGES)) $(CURDIR)/tools
+UNIT_PATH := $(subst $(empty) $(empty),:,$(UNIT_DIRS))
 
 # One pytest per package (their test files share names), in parallel, longest first.
 UNIT_JOBS ?= $(shell nproc)
