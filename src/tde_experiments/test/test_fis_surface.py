@@ -2,6 +2,8 @@
 
 import csv
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -127,11 +129,8 @@ def test_export_fis_from_a_params_yaml(tmp_path):
 
 
 def _installed_config(name: str) -> str:
-    """Return the path of a file of the controller's installed config/ folder."""
-    import os
-
-    from ament_index_python.packages import get_package_share_directory
-    return os.path.join(get_package_share_directory('tde_fuzzy_controller'), 'config', name)
+    """Return the path of a file of the controller's config/ folder (the one it installs)."""
+    return str(Path(__file__).resolve().parents[2] / 'tde_fuzzy_controller' / 'config' / name)
 
 
 def test_the_projects_own_controller_yaml_and_its_export(tmp_path):

@@ -364,21 +364,10 @@ def _stamp(msg, k: int) -> None:
     msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(10**9 + k * PERIOD_NS, 10**9)
 
 
-def test_record_begins_at_the_match_without_the_history_of_earlier_sessions(tmp_path):
-    """
-    The first message of each topic comes within 0.5 s of its match; --duration counts then.
-
-    As with the simulator and the controller: the controller's state topic is transient local
-    and holds messages from an earlier session (stamped long before), and the joint states'
-    publisher is matched 1.5 s after the state's (the simulator's participant discovered
-    later). Before the fix the bag began with that old history and a gap, and the duration
-    ran from start-up, so the late topic kept only part of it.
-    """
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=DOMAIN)
-    node = rclpy.create_node('record_start_peer', context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
+def _record_from_a_late_peer(harness, out: str, duration: float, published: dict,
+                             matched: dict) -> tuple[int, str]:
+    """Run ``record`` against a peer whose /joint_states comes late; its exit code, output."""
+    node = harness.create_node('record_start_peer')
     latched = QoSProfile(depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL)
     state_pub = node.create_publisher(ControllerState, '/tde_fuzzy_controller/state', latched)
     cmd_pub = node.create_publisher(Float64MultiArray, '/effort_controller/commands',
@@ -387,22 +376,13 @@ def test_record_begins_at_the_match_without_the_history_of_earlier_sessions(tmp_
         st = ControllerState()
         _stamp(st, k)
         state_pub.publish(st)
-    out = str(tmp_path / 'late')
-    duration = 2.0
-    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+    env = dict(os.environ, ROS_DOMAIN_ID=str(harness.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                PYTHONUNBUFFERED='1')
     proc = subprocess.Popen(
         _record_command() + ['-o', out, '--duration', str(duration), '--no-config',
                              '/joint_states', '/tde_fuzzy_controller/state',
                              '/effort_controller/commands'],
         env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    published = {}  # step -> wall time (monotonic) of its publication
-    matched = {}
-
-    def spin(seconds: float) -> None:
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.002)
 
     try:
         end = time.monotonic() + 20.0
@@ -411,7 +391,7 @@ def test_record_begins_at_the_match_without_the_history_of_earlier_sessions(tmp_
             return bool(state_pub.get_subscription_count() and cmd_pub.get_subscription_count())
 
         while time.monotonic() < end and not both_matched():
-            spin(0.01)
+            harness.spin_for(0.01)
         assert both_matched()
         matched['state'] = time.monotonic()
         k = 1000  # the live session, 1.9 s of stamps after the history
@@ -433,16 +413,33 @@ def test_record_begins_at_the_match_without_the_history_of_earlier_sessions(tmp_
             cmd_pub.publish(Float64MultiArray(data=[float(k)] * 3))
             published[k] = now
             k += 1
-            spin(0.005)
+            harness.spin_for(0.005)
         output, _ = proc.communicate(timeout=20)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.shutdown(context=context)
-    assert proc.returncode == 0, output
+    return proc.returncode, output
+
+
+def test_record_begins_at_the_match_without_the_history_of_earlier_sessions(tmp_path):
+    """
+    The first message of each topic comes within 0.5 s of its match; --duration counts then.
+
+    As with the simulator and the controller: the controller's state topic is transient local
+    and holds messages from an earlier session (stamped long before), and the joint states'
+    publisher is matched 1.5 s after the state's (the simulator's participant discovered
+    later). Before the fix the bag began with that old history and a gap, and the duration
+    ran from start-up, so the late topic kept only part of it.
+    """
+    out = str(tmp_path / 'late')
+    duration = 2.0
+    published = {}  # step -> wall time (monotonic) of its publication
+    matched = {}
+    with RosTestHarness(spin_step=0.002) as harness:
+        returncode, output = _record_from_a_late_peer(harness, out, duration, published,
+                                                      matched)
+    assert returncode == 0, output
     assert 'js' in matched, 'stopped before the late topic was matched:\n' + output
     assert 'recording began' in output, output
     messages, *_ = _decode_independently(os.path.join(out, 'late.mcap'))

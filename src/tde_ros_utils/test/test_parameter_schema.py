@@ -196,6 +196,7 @@ def test_readme_tables_are_rendered_between_markers(monkeypatch, schema):
     assert update_readme(new) == new
 
 
+@pytest.mark.node  # builds an rcl_interfaces ParameterDescriptor
 def test_descriptor_carries_the_schema_fields(schema):
     from tde_ros_utils.ros_parameters import descriptor
     d = descriptor(schema.spec('rate'))
