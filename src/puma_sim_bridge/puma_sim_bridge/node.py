@@ -40,6 +40,10 @@ deterministic; ``~/pause`` pauses at the next boundary, for interactive use. Whi
 payload change takes effect at the held state's step, a reset replaces the held state (same
 stamp), commands are ignored (they answer nothing) and nothing is re-sent. A pause longer
 than the controller's ``state_timeout`` trips its watchdog (it recovers on resume).
+
+Every decision above (when to step, publish, re-send, pause, apply a reset, and in real time
+which torque a period gets) is :class:`~puma_sim_bridge.stepper.Stepper`'s, ROS-free and
+unit-tested; this node turns its answers into model steps, publishes and responses.
 """
 
 from __future__ import annotations
@@ -62,6 +66,7 @@ from tde_msgs.msg import GroundTruth, RealtimeTiming
 from tde_msgs.srv import ResetSimulation
 
 from puma_sim_bridge.model import PumaModel, RobotParams
+from puma_sim_bridge.stepper import Do, Pacer, Refused, Stepper, TimingWindow
 from tde_ros_utils.spin import check_executor, run_node
 
 __all__ = ['PumaSimNode', 'main']
@@ -110,49 +115,6 @@ def _as_param(value):
     return list(value) if isinstance(value, tuple) else value
 
 
-class _TimingWindow:
-    """
-    Real-time bookkeeping: when each state went out and when its command came back.
-
-    A command answers the newest state published before it (the controller answers each
-    state once, in order); a state still unanswered when the next period starts is late.
-    A late command that arrives after the next state went out is taken as that state's.
-    """
-
-    def __init__(self):
-        self.commands = self.answered = self.late = self.overruns = 0
-        self._t_pub = None       # wall time the newest state went out
-        self._awaiting = False   # its command has not come yet
-        self.window_start = time.monotonic()
-        self.latency: list[float] = []
-        self.intervals: list[float] = []
-
-    def on_publish(self, now: float) -> None:
-        if self._t_pub is not None:
-            self.intervals.append(now - self._t_pub)
-        self._t_pub = now
-        self._awaiting = True
-
-    def on_command(self, now: float) -> None:
-        self.commands += 1
-        if self._awaiting:
-            self.latency.append(now - self._t_pub)
-            self._awaiting = False
-
-    def on_step(self) -> None:
-        if self._t_pub is None or self.commands == 0:
-            return  # nobody commands yet (braked at start): nothing can be late
-        if self._awaiting:
-            self.late += 1
-        else:
-            self.answered += 1
-
-    def new_window(self, now: float) -> None:
-        self.window_start = now
-        self.latency = []
-        self.intervals = []
-
-
 class PumaSimNode(Node):
     """Simulator node around :class:`~puma_sim_bridge.model.PumaModel`."""
 
@@ -195,29 +157,22 @@ class PumaSimNode(Node):
             raise ValueError(f'timing_period = {self._timing_period}: must be > 0 s')
         self._resend_timeout = float(p['lockstep_resend_timeout'])
         self._hold_at_start = bool(p['hold_at_start'])
-        self._pause_ns = self._pause_target(p['pause_at'], -1)  # None: no pause set
-        self._pause_requested = False   # ~/pause: at the next step boundary
-        self._paused = False
-        self.pauses = 0
-        self.ignored = 0                # commands that came while paused
 
         self._model = PumaModel(params)
         self._names = list(self._model.joint_names)
         n = len(self._names)
         if len(self._m_bar) != n or len(p['initial_positions']) != n:
             raise ValueError(f'm_bar and initial_positions need {n} values')
-        self._lock = threading.Lock()  # the model is stepped by one thread at a time
+        # Model and stepper are used by one thread at a time (executor, real-time thread).
+        self._lock = threading.Lock()
         self._tau = np.zeros(n)
-        self.steps = 0
-        self.rejected = 0
-        self.timeouts = 0
-        self.resends = 0
-        self._k = 0
-        self._published_k = -1
-        self._pending_reset = None
+        #: When to step, publish, pause, reset: the node only carries out its answers.
+        self.stepper = Stepper(n, round(self._period * 1e9), lockstep=self._mode == 'lockstep',
+                               resend_timeout=self._resend_timeout,
+                               command_timeout=self._command_timeout,
+                               hold_at_start=self._hold_at_start, pause_at=p['pause_at'])
         self._model.reset(tuple(float(x) for x in p['initial_positions']))
         self._q_meas_prev = self._model.measured_position()
-        self._held = self._hold_at_start
 
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self._js_pub = self.create_publisher(JointState, 'joint_states', qos)
@@ -226,7 +181,7 @@ class PumaSimNode(Node):
         diagnostics = QoSProfile(depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self._gt_pub = self.create_publisher(GroundTruth, '~/ground_truth', diagnostics)
         self._timing_pub = self.create_publisher(RealtimeTiming, '~/timing', diagnostics)
-        self._timing = _TimingWindow()
+        self._timing = TimingWindow(time.monotonic_ns())
         self._cmd_sub = self.create_subscription(
             Float64MultiArray, 'effort_controller/commands', self._on_command, qos)
         self.create_service(ResetSimulation, '~/reset', self._on_reset)
@@ -245,7 +200,6 @@ class PumaSimNode(Node):
         self._gt = GroundTruth()
         self._gt.joint_names = self._names
         self._clock_msg = Clock()
-        self._last_cmd_wall = -math.inf  # wall time of the last valid command
         self._running = True
         if self._mode == 'lockstep':
             self._timer = self.create_timer(0.05, self._lockstep_watch)
@@ -258,68 +212,71 @@ class PumaSimNode(Node):
             f'payload {self._model.payload_mass} kg, friction '
             f'{"on" if params.friction_enabled else "off"}')
 
+    # -- counters (the stepper's) ----------------------------------------------------------
+
+    @property
+    def steps(self) -> int:
+        """Return the steps taken (a reset in place of a step included)."""
+        return self.stepper.k
+
+    @property
+    def rejected(self) -> int:
+        """Return the invalid commands (wrong length, non-finite), never applied."""
+        return self.stepper.rejected
+
+    @property
+    def timeouts(self) -> int:
+        """Return the real-time periods of zero torque (no fresh command)."""
+        return self.stepper.timeouts
+
+    @property
+    def resends(self) -> int:
+        """Return the lockstep re-sends of a state nobody answered."""
+        return self.stepper.resends
+
+    @property
+    def pauses(self) -> int:
+        """Return the pauses so far."""
+        return self.stepper.pauses
+
+    @property
+    def ignored(self) -> int:
+        """Return the commands that came while paused (they answer nothing)."""
+        return self.stepper.ignored
+
     # -- state ------------------------------------------------------------------------------
 
-    def _apply_reset(self, q0, payload, consume_step: bool) -> None:
+    def _apply_reset(self, q0, payload) -> None:
         """
-        Put the arm at rest at ``q0``, braked; the caller holds the lock.
+        Put the arm at rest at ``q0``; the caller holds the lock.
 
-        ``consume_step``: the reset takes the place of one step (lockstep), so time goes on
-        by one period; in real time the pacing loop advances time itself.
+        The stepper, which said to reset, has put the brake on and counted the step (a reset
+        in place of a step) or not.
         """
         self._model.reset(q0, payload)
         self._q_meas_prev = self._model.measured_position()
-        self._held = self._hold_at_start
         self._tau = np.zeros(len(self._names))
-        self._pending_reset = None
-        if consume_step:
-            self._k += 1
-            self.steps += 1
-
-    def _stamp_ns(self) -> int:
-        """Return the stamp of the current step k, ns of simulated time."""
-        return self._k * round(self._period * 1e9)
 
     def _sim_time(self) -> tuple[int, int]:
-        ns = self._stamp_ns()
+        ns = self.stepper.stamp_ns
         return ns // 1_000_000_000, ns % 1_000_000_000
 
-    def _pause_target(self, value, now_ns: int) -> int | None:
-        """Return ``pause_at`` in ns (None: never); ValueError unless it is usable now."""
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or \
-                not math.isfinite(value) or value < 0.0:
-            raise ValueError(f'pause_at = {value!r}: expected a time >= 0 s (0: never)')
-        if value == 0.0:
-            return None
-        if self._mode != 'lockstep':
-            raise ValueError('pause_at: lockstep mode only (real time follows the wall clock)')
-        ns = round(value * 1e9)
-        if ns <= now_ns:
-            raise ValueError(f'pause_at = {value} s is not ahead of the simulated time '
-                             f'{now_ns * 1e-9:.6f} s')
-        return ns
-
-    def _publish_or_pause(self) -> None:
-        """Publish the current state, unless a pause is due at it; the caller holds the lock."""
-        if not (self._pause_requested or
-                (self._pause_ns is not None and self._stamp_ns() >= self._pause_ns)):
+    def _publish_or_pause(self, do: int) -> None:
+        """Do the boundary's PUBLISH or PAUSE; the caller holds the lock."""
+        if do == Do.PUBLISH:
             self._publish()
             return
-        self._pause_requested = False
-        self._pause_ns = None  # one pause per setting of pause_at
-        self._paused = True
-        self.pauses += 1
         self._paused_pub.publish(Bool(data=True))
-        self.get_logger().info(f'paused at t = {self._stamp_ns() * 1e-9:.6f} s (step '
-                               f'{self._k}); call ~/resume to go on')
+        self.get_logger().info(f'paused at t = {self.stepper.stamp_ns * 1e-9:.6f} s (step '
+                               f'{self.stepper.k}); call ~/resume to go on')
 
     def _publish(self) -> None:
         """Publish joint state, clock and ground truth of the current step."""
         m = self._model
         q_meas = m.measured_position()
-        velocity = (q_meas - self._q_meas_prev) / self._period if self._k > 0 else \
+        velocity = (q_meas - self._q_meas_prev) / self._period if self.stepper.k > 0 else \
             np.zeros_like(q_meas)
-        effort = m.bias_torque() if self._held else m.applied_torque()
+        effort = m.bias_torque() if self.stepper.held else m.applied_torque()
         sec, nanosec = self._sim_time()
         # /clock and the ground truth only while somebody listens: each publish costs
         # ~25 us of the ~0.4 ms lockstep round trip (README, Performance).
@@ -334,7 +291,6 @@ class PumaSimNode(Node):
         js.velocity = velocity
         js.effort = effort
         self._js_pub.publish(js)
-        self._published_k = self._k
         if not self._gt_pub.get_subscription_count():
             return
         gt = self._gt
@@ -349,87 +305,62 @@ class PumaSimNode(Node):
 
     def _advance(self, tau: np.ndarray | None) -> None:
         """
-        Step one control period with a zero-order hold of ``tau``.
+        Step the model one control period with a zero-order hold of ``tau``.
 
-        ``tau`` None means no command yet: a held arm stays braked while time passes.
+        ``tau`` None: the brake holds the arm while the period passes (the stepper said
+        BRAKED). The stepper has counted the step already.
         """
         m = self._model
         self._q_meas_prev = m.measured_position()
         if tau is not None:
-            self._held = False
             m.advance(tau, self._n_sub)
-        elif not self._held:
-            m.advance(np.zeros(len(self._names)), self._n_sub)
-        self._k += 1
-        self.steps += 1
 
     # -- commands ---------------------------------------------------------------------------
 
-    def _valid_command(self, msg: Float64MultiArray) -> np.ndarray | None:
-        data = np.asarray(msg.data, dtype=float)
-        if data.shape != (len(self._names),):
-            reason = f'expected {len(self._names)} efforts, got {data.size}'
-        elif not np.isfinite(data).all():
-            reason = 'non-finite effort'
-        else:
-            return data
-        self.rejected += 1
-        self.get_logger().warn(f'command rejected ({reason}); not applied',
-                               throttle_duration_sec=1.0)
-        return None
-
     def _on_command(self, msg: Float64MultiArray) -> None:
-        tau = self._valid_command(msg)
-        if tau is None:
-            return
-        self._last_cmd_wall = time.monotonic()
-        if self._mode == 'realtime':
-            with self._lock:  # the time is read inside: a state cannot go out in between
-                self._tau = tau
-                self._timing.on_command(time.monotonic())
-            return
-        with self._lock:
+        with self._lock:  # in real time the time is read inside: no state goes out between
             if not self._running:
                 return
-            if self._paused:
-                # The held state has not gone out: this command answers none of ours.
-                self.ignored += 1
-                self.get_logger().warn(f'command while paused: ignored ({self.ignored} so '
-                                       'far)', throttle_duration_sec=1.0)
+            stepper = self.stepper
+            tau = stepper.accept(msg.data)
+            if tau is None:
+                self.get_logger().warn(f'command rejected ({stepper.reason}); not applied',
+                                       throttle_duration_sec=1.0)
                 return
-            if self._pending_reset is not None:
-                # This command answers the state before the reset: the reset replaces the
-                # step, and the next command answers the reset state.
-                self._apply_reset(*self._pending_reset, consume_step=True)
-            else:
+            now = time.monotonic_ns()
+            do = stepper.command(now)
+            if do == Do.STEP:
                 self._tau = tau
                 self._advance(tau)
-            self._publish_or_pause()
+            elif do == Do.RESET_STEP:
+                self._apply_reset(*stepper.take_reset())
+            elif do == Do.TAKE:
+                self._tau = tau   # real time: the next period applies it
+                self._timing.on_command(now)
+                return
+            else:  # IGNORE: the held state has not gone out, this answers none of ours
+                self.get_logger().warn(f'command while paused: ignored ({stepper.ignored} so '
+                                       'far)', throttle_duration_sec=1.0)
+                return
+            self._publish_or_pause(stepper.boundary())
 
     def _lockstep_watch(self) -> None:
         with self._lock:
-            if self._paused:
-                return  # nothing is out, nothing to re-send
-            if self._published_k < 0:
-                # Publish the first state once started, somebody listens and somebody
-                # commands.
-                if self._started.is_set() and self._js_pub.get_subscription_count() > 0 and \
-                        self._cmd_sub.get_publisher_count() > 0:
-                    self._publish_or_pause()
-                    self._last_cmd_wall = time.monotonic()
-                return
-            if time.monotonic() - self._last_cmd_wall > self._resend_timeout:
-                if self._pending_reset is not None:  # nobody answers: reset now
-                    self._apply_reset(*self._pending_reset, consume_step=True)
-                    self._publish_or_pause()
-                    self._last_cmd_wall = time.monotonic()
-                    return
-                self.resends += 1
+            # The first state goes out once started, somebody listens and somebody commands.
+            ready = self._started.is_set() and self._js_pub.get_subscription_count() > 0 and \
+                self._cmd_sub.get_publisher_count() > 0
+            do = self.stepper.watch(time.monotonic_ns(), ready)
+            if do == Do.RESET_STEP:   # nobody answers the state before the reset: reset now
+                self._apply_reset(*self.stepper.take_reset())
+                self._publish_or_pause(self.stepper.boundary())
+            elif do == Do.RESEND:
                 self.get_logger().warn(
-                    f'no command for {self._resend_timeout} s at step {self._k}: re-sending '
-                    f'the state (resend {self.resends})', throttle_duration_sec=5.0)
+                    f'no command for {self._resend_timeout} s at step {self.stepper.k}: '
+                    f're-sending the state (resend {self.stepper.resends})',
+                    throttle_duration_sec=5.0)
                 self._publish()
-                self._last_cmd_wall = time.monotonic()
+            elif do != Do.NOTHING:    # the first state: PUBLISH or PAUSE
+                self._publish_or_pause(do)
 
     def _on_start(self, request, response):
         response.success = not self._started.is_set()
@@ -439,31 +370,25 @@ class PumaSimNode(Node):
 
     def _on_pause(self, request, response):
         with self._lock:
-            if self._mode != 'lockstep':
-                response.success = False
-                response.message = 'pause: lockstep mode only (real time follows the wall clock)'
-            elif self._paused or self._pause_requested:
-                response.success = False
-                response.message = 'already paused' if self._paused else \
-                    'already pausing at the next step'
-            else:
-                self._pause_requested = True
+            try:
+                response.message = self.stepper.pause()
                 response.success = True
-                response.message = 'pausing at the next step boundary'
+            except Refused as e:
+                response.success = False
+                response.message = str(e)
         return response
 
     def _on_resume(self, request, response):
         with self._lock:
-            if not self._paused:
+            try:
+                response.message = self.stepper.resume(time.monotonic_ns())
+            except Refused as e:
                 response.success = False
-                response.message = 'not paused'
+                response.message = str(e)
                 return response
-            self._paused = False
             self._paused_pub.publish(Bool(data=False))
             self._publish()
-            self._last_cmd_wall = time.monotonic()
             response.success = True
-            response.message = f'resumed at t = {self._stamp_ns() * 1e-9:.6f} s'
         self.get_logger().info(response.message)
         return response
 
@@ -472,48 +397,41 @@ class PumaSimNode(Node):
             if not (self._running and self.context.ok()):
                 return
         timing = self._timing
-        next_wall = time.monotonic()
-        next_report = next_wall + self._timing_period
+        pacer = Pacer(round(self._period * 1e9), self._timing_period * 1e9, time.monotonic_ns())
         while self._running and self.context.ok():
             with self._lock:
                 self._publish()
-                timing.on_publish(time.monotonic())
-            next_wall += self._period
-            now = time.monotonic()
-            if now >= next_report:
-                self._publish_timing(now)
-                next_report += self._timing_period
-            delay = next_wall - time.monotonic()
-            if delay > 0.0:
-                time.sleep(delay)
-            else:
-                timing.overruns += 1
-                next_wall = time.monotonic()  # overran: do not catch up in a burst
+                timing.on_publish(time.monotonic_ns())
+            now = time.monotonic_ns()
+            if pacer.published(now):
+                self._publish_timing(now, pacer.overruns)
+            delay = pacer.delay(time.monotonic_ns())
+            if delay:
+                time.sleep(delay * 1e-9)
             with self._lock:
                 timing.on_step()
-                fresh = time.monotonic() - self._last_cmd_wall <= self._command_timeout
-                if self._held and not fresh:
+                do = self.stepper.realtime_step(time.monotonic_ns())
+                if do == Do.BRAKED:
                     self._advance(None)  # still braked, waiting for the first command
                     continue
-                if not fresh:
-                    self.timeouts += 1
+                if do == Do.TIMEOUT:
                     self.get_logger().warn(
                         f'no command for {self._command_timeout} s: zero torque '
-                        f'({self.timeouts} periods so far)', throttle_duration_sec=1.0)
+                        f'({self.stepper.timeouts} periods so far)', throttle_duration_sec=1.0)
                     self._tau = np.zeros(len(self._names))
                 self._advance(self._tau)
 
-    def _publish_timing(self, now: float) -> None:
+    def _publish_timing(self, now: int, overruns: int) -> None:
         t = self._timing
         msg = RealtimeTiming()
         msg.header.stamp.sec, msg.header.stamp.nanosec = self._sim_time()
-        msg.window = now - t.window_start
+        msg.window = (now - t.window_start) * 1e-9
         msg.steps = self.steps
         msg.commands = t.commands
         msg.answered = t.answered
         msg.late = t.late
         msg.timeouts = self.timeouts
-        msg.overruns = t.overruns
+        msg.overruns = overruns
         msg.latency = t.latency
         msg.publish_interval = t.intervals
         self._timing_pub.publish(msg)
@@ -524,10 +442,9 @@ class PumaSimNode(Node):
             if p.name == 'pause_at':
                 with self._lock:
                     try:
-                        target = self._pause_target(p.value, self._stamp_ns())
+                        self.stepper.set_pause_at(p.value)
                     except ValueError as e:
                         return SetParametersResult(successful=False, reason=str(e))
-                    self._pause_ns = target
                 continue
             if p.name != 'payload_mass':
                 continue  # read-only ones never get here once declared
@@ -543,7 +460,7 @@ class PumaSimNode(Node):
                 continue  # the declaration itself: the model is built from it
             with self._lock:  # between two steps: the state is kept, only the mass changes
                 self._model.set_payload(mass)
-            self.get_logger().info(f'payload now {mass} kg (step {self._k})')
+            self.get_logger().info(f'payload now {mass} kg (step {self.stepper.k})')
         return SetParametersResult(successful=True)
 
     # -- service ----------------------------------------------------------------------------
@@ -563,13 +480,11 @@ class PumaSimNode(Node):
             response.message = 'payload_mass must be finite, 0..10 kg (negative keeps it)'
             return response
         with self._lock:
-            if self._mode == 'lockstep' and self._published_k >= 0 and not self._paused:
-                self._pending_reset = (q0, payload)
+            if self.stepper.request_reset((q0, payload)) == Do.RESET_LATER:
                 when = 'at the next step'
             else:
-                self._apply_reset(q0, payload, consume_step=False)
-                self._last_cmd_wall = -math.inf  # the brake holds until a new command
-                when = 'now (the held state, on resume)' if self._paused else 'now'
+                self._apply_reset(q0, payload)
+                when = 'now (the held state, on resume)' if self.stepper.paused else 'now'
         mass = self._model.payload_mass if payload is None else payload
         response.success = True
         response.message = f'reset to {list(q0)} rad, payload {mass} kg, {when}'

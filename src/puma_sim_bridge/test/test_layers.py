@@ -8,6 +8,7 @@ def test_simulator_imports_neither_the_controller_nor_the_tooling():
                               ('tde_fuzzy_controller', 'tde_experiments')) > 1
 
 
-def test_model_and_friction_are_ros_free():
-    for module in ('puma_sim_bridge.model', 'puma_sim_bridge.friction'):
+def test_model_friction_and_stepper_are_ros_free():
+    for module in ('puma_sim_bridge.model', 'puma_sim_bridge.friction',
+                   'puma_sim_bridge.stepper'):
         import_all_without(module, ('rclpy', 'tde_msgs', 'tde_ros_utils', 'tde_fuzzy_controller'))

@@ -188,7 +188,7 @@ def test_realtime_reset_brakes_the_arm_until_a_new_command(harness):
     n = len(harness.states)
     assert harness.spin_until(lambda: len(harness.states) > n + 50)
     assert harness.node.timeouts == timeouts     # braked, not "timed out"
-    assert harness.node._held
+    assert harness.node.stepper.held
     np.testing.assert_allclose(harness.states[-1].position, [0.0, 0.3, 0.0], atol=1e-5)
     stamps = [_stamp(m) for m in harness.states]
     assert stamps == sorted(stamps)
@@ -302,7 +302,7 @@ def test_pause_at_holds_that_state_until_resume_and_ignores_commands(harness):
     # Commands answer nothing while paused, and nothing is re-sent (simulated time stands).
     for _ in range(3):
         assert not harness.command([50.0, 50.0, 20.0])
-    assert harness.node.ignored == 3 and harness.node._k == 3
+    assert harness.node.ignored == 3 and harness.node.stepper.k == 3
     result = _trigger(harness, 'resume')
     assert result.success and '0.006' in result.message
     assert harness.spin_until(lambda: len(harness.states) == 4 and flags[-1] is False)
