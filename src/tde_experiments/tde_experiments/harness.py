@@ -16,7 +16,7 @@ import signal
 import subprocess
 import tempfile
 import time
-from typing import Callable, Mapping, Sequence
+from typing import Callable, Mapping, Optional, Sequence
 
 import numpy as np
 
@@ -68,7 +68,12 @@ class RunResult:
     logs: dict[str, str] = field(default_factory=dict)
     fault_stamps: np.ndarray = field(default_factory=lambda: np.zeros(0))  # s, FAULT states
     hold_stamps: np.ndarray = field(default_factory=lambda: np.zeros(0))   # s, HOLDING states
-    applied_effort: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # N m
+    # N m, every torque the simulator applied; None: none, (0, joints).
+    applied_effort: Optional[np.ndarray] = None
+
+    def __post_init__(self):
+        if self.applied_effort is None:
+            self.applied_effort = np.zeros((0, len(self.joint_names)))
 
     @property
     def duration(self) -> float:
@@ -304,6 +309,139 @@ class ClosedLoop:
             self._domain = None
 
 
+def _installed_parameters(package: str, file: str, node: str,
+                          overrides: Mapping[str, object]) -> dict:
+    """Return ``node``'s parameters in the installed ``package`` config ``file``, overridden."""
+    import yaml
+    with open(share_file(package, 'config', file)) as f:
+        params = dict(yaml.safe_load(f)[node]['ros__parameters'])
+    params.update(overrides)
+    return params
+
+
+class _Monitor:
+    """
+    What :func:`run_closed_loop` records, and its events.
+
+    ``on_state``, ``on_truth`` and ``on_paused`` are the callbacks of the monitor node's
+    subscriptions; ``done`` is :meth:`ClosedLoop.run`'s predicate: it runs the events while
+    the simulator is paused and says when ``duration`` s of RUNNING steps are recorded.
+    Room for ``n_max`` steps of ``n_joints`` joints; ``period_ns`` is the simulator's.
+    """
+
+    def __init__(self, duration: float, n_max: int, n_joints: int, period_ns: int,
+                 events: Sequence[tuple[float, Callable[['ClosedLoop'], None]]]):
+        self.duration = duration
+        self.n_max = n_max
+        self.n_joints = n_joints
+        self.period_ns = period_ns
+        self.rows = {'t': np.zeros(n_max), 'qd': np.zeros((n_max, n_joints)),
+                     'e': np.zeros((n_max, n_joints)), 's': np.zeros((n_max, n_joints)),
+                     'tau': np.zeros((n_max, n_joints)), 'ct': np.zeros(n_max)}
+        self.count = 0                  # RUNNING steps recorded
+        self.truth: dict[int, tuple] = {}   # stamp ns -> (position, stability, applied)
+        self.faults: list[float] = []
+        self.holds: list[float] = []
+        self.names: list[str] = []
+        self.paused = False
+        self.last_state_ns = -1         # the newest controller state's stamp, any status
+        self.first_wall = self.last_wall = 0.0
+        self.pending = sorted(events, key=lambda e: e[0])
+        self.loop: ClosedLoop | None = None   # set once the processes run
+
+    def on_state(self, msg) -> None:
+        """Record a ControllerState: its stamp, FAULT/HOLDING stamps, RUNNING rows."""
+        from tde_msgs.msg import ControllerState
+        stamp = msg.header.stamp
+        self.last_state_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+        if msg.status in (ControllerState.STATUS_FAULT, ControllerState.STATUS_HOLDING):
+            (self.faults if msg.status == ControllerState.STATUS_FAULT else self.holds).append(
+                stamp.sec + 1e-9 * stamp.nanosec)
+        if msg.status != ControllerState.STATUS_RUNNING or self.count >= self.n_max:
+            return
+        i = self.count
+        if i == 0:
+            self.first_wall = time.monotonic()
+            if len(msg.joint_names) != self.n_joints:
+                raise RuntimeError(f'the controller runs {list(msg.joint_names)}, its joints '
+                                   f'parameter says {self.n_joints} joints')
+            self.names.extend(msg.joint_names)
+        self.last_wall = time.monotonic()
+        rows = self.rows
+        rows['t'][i] = stamp.sec + 1e-9 * stamp.nanosec
+        rows['qd'][i] = msg.position_desired
+        rows['e'][i] = msg.position_error
+        rows['s'][i] = msg.sliding_variable
+        rows['tau'][i] = msg.effort
+        rows['ct'][i] = msg.compute_time
+        self.count = i + 1
+
+    def on_truth(self, msg) -> None:
+        """Record a GroundTruth by its stamp."""
+        ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        self.truth[ns] = (tuple(msg.position), msg.stability_measure, tuple(msg.applied_effort))
+
+    def on_paused(self, msg) -> None:
+        """Note the simulator's /puma_sim/paused flag."""
+        self.paused = msg.data
+
+    def done(self) -> bool:
+        """Run the event the simulator pauses for, if any; return whether the run is done."""
+        if self.paused and self.pending:
+            self.paused = False
+            self._run_event()
+        if not self.count:
+            return False
+        return self.rows['t'][self.count - 1] - self.rows['t'][0] >= self.duration - 1e-9
+
+    def _run_event(self) -> None:
+        """Settle, act, arm the next pause, resume: the simulator holds the event's state."""
+        from rclpy.parameter import Parameter
+        from rcl_interfaces.srv import SetParameters
+        from std_srvs.srv import Trigger
+        loop = self.loop
+        t_event, action = self.pending.pop(0)
+        # Wait for the outputs of the step before the pause: recorded the same every run.
+        previous = (-(-round(t_event * 1e9) // self.period_ns) - 1) * self.period_ns
+        loop.spin_until(lambda: previous in self.truth and self.last_state_ns >= previous,
+                        10.0, f'the controller state and ground truth of {previous * 1e-9} s')
+        action(loop)
+        if self.pending:
+            pause_at = Parameter('pause_at', value=float(self.pending[0][0]))
+            result = loop.call(SetParameters, '/puma_sim/set_parameters',
+                               SetParameters.Request(parameters=[pause_at.to_parameter_msg()]))
+            if not result.results[0].successful:
+                raise RuntimeError(f'pause_at refused: {result.results[0].reason}')
+        result = loop.call(Trigger, '/puma_sim/resume', Trigger.Request())
+        if not result.success:
+            raise RuntimeError(f'/puma_sim/resume refused: {result.message}')
+
+    def result(self, law: str, loop: 'ClosedLoop') -> RunResult:
+        """Return the run recorded (ground truth matched to the steps by stamp)."""
+        n = self.count
+        rows = self.rows
+        t = rows['t'][:n]
+        true_err = np.full((n, self.n_joints), np.nan)
+        stab = np.full(n, np.nan)
+        for i in range(n):
+            ns = int(round(t[i] * 1e9))
+            if ns in self.truth:
+                q_true, stab[i], _ = self.truth[ns]
+                true_err[i] = rows['qd'][i] - np.asarray(q_true)
+        # Every torque the simulator applied, in stamp order (also the steps the relay
+        # answered).
+        applied = np.array([self.truth[k][2] for k in sorted(self.truth)]).reshape(
+            -1, self.n_joints)
+        return RunResult(law=law, joint_names=self.names, t=t, position_desired=rows['qd'][:n],
+                         position_error=rows['e'][:n], sliding_variable=rows['s'][:n],
+                         effort=rows['tau'][:n], compute_time=rows['ct'][:n],
+                         true_error=true_err, stability_measure=stab,
+                         wall_time=self.last_wall - self.first_wall,
+                         startup_time=self.first_wall - loop.started_wall, logs=loop.logs,
+                         fault_stamps=np.array(self.faults), hold_stamps=np.array(self.holds),
+                         applied_effort=applied)
+
+
 def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
                     sim_params: Mapping[str, object] | None = None,
                     controller_params: Mapping[str, object] | None = None,
@@ -315,7 +453,8 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
     """
     Run simulator and controller in lockstep for ``duration`` s of simulated time.
 
-    ``sim_params`` and ``controller_params`` override the installed config YAMLs;
+    ``sim_params`` and ``controller_params`` override the installed config YAMLs (the
+    simulator's ``rate`` and the controller's ``joints`` size the recording);
     ``relay_params`` puts the fault-injection relay between them; ``events`` are
     ``(t, action)`` pairs: the simulator pauses before its state stamped ``t`` s (the run
     starts at 0; the simulator's ``pause_at``, so exactly at that step), ``action(loop)``
@@ -324,119 +463,35 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
     processes' logs) when a process dies or the run does not reach ``duration`` within
     ``wall_timeout`` s.
     """
-    from rclpy.parameter import Parameter
     from rclpy.qos import DurabilityPolicy, QoSProfile
-    from rcl_interfaces.srv import GetParameters, SetParameters
     from std_msgs.msg import Bool
-    from std_srvs.srv import Trigger
     from tde_msgs.msg import ControllerState, GroundTruth
 
-    n_max = int(duration * 500.0 * 1.1) + 1000
-    n_joints = 3
-    rows = {'t': np.zeros(n_max), 'qd': np.zeros((n_max, n_joints)),
-            'e': np.zeros((n_max, n_joints)), 's': np.zeros((n_max, n_joints)),
-            'tau': np.zeros((n_max, n_joints)), 'ct': np.zeros(n_max)}
-    truth: dict[int, tuple] = {}
-    faults: list[float] = []
-    holds: list[float] = []
-    pending = sorted(events, key=lambda e: e[0])
     sim_params = dict(sim_params or {})
-    if pending:
+    rate = float(_installed_parameters('puma_sim_bridge', 'simulator.yaml', 'puma_sim',
+                                       sim_params)['rate'])
+    joints = _installed_parameters('tde_fuzzy_controller', 'controller.yaml',
+                                   'tde_fuzzy_controller', controller_params or {})['joints']
+    # Room for the steps with a margin (FAULT steps are not recorded, the end may overrun).
+    monitor = _Monitor(duration, int(duration * rate * 1.1) + 1000, len(joints),
+                       round(1e9 / rate), events)
+    if monitor.pending:
         if sim_params.get('mode', 'lockstep') != 'lockstep':
             raise ValueError('events need the simulator in lockstep (they pause it)')
-        sim_params['pause_at'] = float(pending[0][0])
-    paused = [False]
-    last_state_ns = [-1]   # the newest controller state's stamp, whatever its status
-    count = [0]
-    names: list[str] = []
-    first_wall = [0.0]
-    last_wall = [0.0]
-
-    def on_state(msg: ControllerState) -> None:
-        last_state_ns[0] = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        if msg.status in (ControllerState.STATUS_FAULT, ControllerState.STATUS_HOLDING):
-            (faults if msg.status == ControllerState.STATUS_FAULT else holds).append(
-                msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec)
-        if msg.status != ControllerState.STATUS_RUNNING or count[0] >= n_max:
-            return
-        i = count[0]
-        if i == 0:
-            first_wall[0] = time.monotonic()
-            names.extend(msg.joint_names)
-        last_wall[0] = time.monotonic()
-        rows['t'][i] = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        rows['qd'][i] = msg.position_desired
-        rows['e'][i] = msg.position_error
-        rows['s'][i] = msg.sliding_variable
-        rows['tau'][i] = msg.effort
-        rows['ct'][i] = msg.compute_time
-        count[0] = i + 1
-
-    def on_truth(msg: GroundTruth) -> None:
-        ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        truth[ns] = (tuple(msg.position), msg.stability_measure, tuple(msg.applied_effort))
-
-    def on_paused(msg: Bool) -> None:
-        paused[0] = msg.data
-
-    def settle(pause_at: float) -> None:
-        """Wait for the outputs of the step before the pause: recorded the same every run."""
-        rate = loop.call(GetParameters, '/puma_sim/get_parameters',
-                         GetParameters.Request(names=['rate'])).values[0].double_value
-        period_ns = round(1e9 / rate)
-        previous = (-(-round(pause_at * 1e9) // period_ns) - 1) * period_ns
-        loop.spin_until(lambda: previous in truth and last_state_ns[0] >= previous, 10.0,
-                        f'the controller state and ground truth of {previous * 1e-9} s')
-
-    def done() -> bool:
-        if paused[0] and pending:
-            # The simulator holds the event's state: act, arm the next pause, go on.
-            paused[0] = False
-            t_event, action = pending.pop(0)
-            settle(t_event)
-            action(loop)
-            if pending:
-                pause_at = Parameter('pause_at', value=float(pending[0][0]))
-                result = loop.call(SetParameters, '/puma_sim/set_parameters',
-                                   SetParameters.Request(parameters=[pause_at.to_parameter_msg()]))
-                if not result.results[0].successful:
-                    raise RuntimeError(f'pause_at refused: {result.results[0].reason}')
-            result = loop.call(Trigger, '/puma_sim/resume', Trigger.Request())
-            if not result.success:
-                raise RuntimeError(f'/puma_sim/resume refused: {result.message}')
-        if not count[0]:
-            return False
-        return rows['t'][count[0] - 1] - rows['t'][0] >= duration - 1e-9
-
-    loop = ClosedLoop(law, sim_params=sim_params, controller_params=controller_params,
-                      domain_id=domain_id, log_dir=log_dir, relay_params=relay_params)
+        sim_params['pause_at'] = float(monitor.pending[0][0])
+    loop = monitor.loop = ClosedLoop(law, sim_params=sim_params,
+                                     controller_params=controller_params,
+                                     domain_id=domain_id, log_dir=log_dir,
+                                     relay_params=relay_params)
     with loop:
         qos = QoSProfile(depth=2000, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         subs = [loop.node.create_subscription(ControllerState, '/tde_fuzzy_controller/state',
-                                              on_state, qos),
+                                              monitor.on_state, qos),
                 loop.node.create_subscription(GroundTruth, '/puma_sim/ground_truth',
-                                              on_truth, qos)]
-        loop.node.create_subscription(Bool, '/puma_sim/paused', on_paused,
+                                              monitor.on_truth, qos)]
+        loop.node.create_subscription(Bool, '/puma_sim/paused', monitor.on_paused,
                                       QoSProfile(depth=1,
                                                  durability=DurabilityPolicy.TRANSIENT_LOCAL))
-        loop.run(done, lambda: all(s.get_publisher_count() > 0 for s in subs), wall_timeout,
-                 f'{duration} s of sim time')
-    n = count[0]
-    t = rows['t'][:n]
-    true_err = np.full((n, n_joints), np.nan)
-    stab = np.full(n, np.nan)
-    for i in range(n):
-        ns = int(round(t[i] * 1e9))
-        if ns in truth:
-            q_true, stab[i], _ = truth[ns]
-            true_err[i] = rows['qd'][i] - np.asarray(q_true)
-    # Every torque the simulator applied, in stamp order (also the steps the relay answered).
-    applied = np.array([truth[k][2] for k in sorted(truth)]).reshape(-1, n_joints)
-    return RunResult(law=law, joint_names=names, t=t, position_desired=rows['qd'][:n],
-                     position_error=rows['e'][:n], sliding_variable=rows['s'][:n],
-                     effort=rows['tau'][:n], compute_time=rows['ct'][:n],
-                     true_error=true_err, stability_measure=stab,
-                     wall_time=last_wall[0] - first_wall[0],
-                     startup_time=first_wall[0] - loop.started_wall, logs=loop.logs,
-                     fault_stamps=np.array(faults), hold_stamps=np.array(holds),
-                     applied_effort=applied)
+        loop.run(monitor.done, lambda: all(s.get_publisher_count() > 0 for s in subs),
+                 wall_timeout, f'{duration} s of sim time')
+    return monitor.result(law, loop)
