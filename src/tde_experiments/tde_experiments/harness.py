@@ -309,6 +309,9 @@ class ClosedLoop:
             self._domain = None
 
 
+_STATE_TOPIC = '/tde_fuzzy_controller/state'
+
+
 def _installed_parameters(package: str, file: str, node: str,
                           overrides: Mapping[str, object]) -> dict:
     """Return ``node``'s parameters in the installed ``package`` config ``file``, overridden."""
@@ -405,7 +408,17 @@ class _Monitor:
         previous = (-(-round(t_event * 1e9) // self.period_ns) - 1) * self.period_ns
         loop.spin_until(lambda: previous in self.truth and self.last_state_ns >= previous,
                         10.0, f'the controller state and ground truth of {previous * 1e-9} s')
+        writers = self._state_writers()
+        pids = loop.pids
         action(loop)
+        if loop.pids.get('controller', pids.get('controller')) != pids.get('controller'):
+            # A new controller process: its state writer must match our reader before the
+            # resume, else its first states go by unrecorded, as many as the machine's load
+            # makes discovery lag (the run would differ from the last). Then settle as run().
+            loop.spin_until(lambda: bool(self._state_writers() - writers), 60.0,
+                            "the restarted controller's state publisher")
+            settled = time.monotonic() + 0.25
+            loop.spin_until(lambda: time.monotonic() >= settled, 1.0, 'the settle time')
         if self.pending:
             pause_at = Parameter('pause_at', value=float(self.pending[0][0]))
             result = loop.call(SetParameters, '/puma_sim/set_parameters',
@@ -415,6 +428,11 @@ class _Monitor:
         result = loop.call(Trigger, '/puma_sim/resume', Trigger.Request())
         if not result.success:
             raise RuntimeError(f'/puma_sim/resume refused: {result.message}')
+
+    def _state_writers(self) -> set[bytes]:
+        """Return the ids of the controller state publishers this node has discovered."""
+        return {bytes(info.endpoint_gid)
+                for info in self.loop.node.get_publishers_info_by_topic(_STATE_TOPIC)}
 
     def result(self, law: str, loop: 'ClosedLoop') -> RunResult:
         """Return the run recorded (ground truth matched to the steps by stamp)."""
@@ -485,7 +503,7 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
                                      relay_params=relay_params)
     with loop:
         qos = QoSProfile(depth=2000, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        subs = [loop.node.create_subscription(ControllerState, '/tde_fuzzy_controller/state',
+        subs = [loop.node.create_subscription(ControllerState, _STATE_TOPIC,
                                               monitor.on_state, qos),
                 loop.node.create_subscription(GroundTruth, '/puma_sim/ground_truth',
                                               monitor.on_truth, qos)]
