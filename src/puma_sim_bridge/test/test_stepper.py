@@ -43,6 +43,12 @@ def test_first_state_waits_until_ready_then_each_command_steps_once():
     assert (s.resends, s.pauses, s.ignored, s.rejected) == (0, 0, 0, 0)
 
 
+@pytest.mark.parametrize('period', [0, -2_000_000, 0.002, 2e6])
+def test_the_period_is_a_positive_integer_of_ns(period):
+    with pytest.raises(ValueError, match='period_ns'):
+        Stepper(3, period)
+
+
 @pytest.mark.parametrize('values, reason', [
     ([1.0, 2.0], 'expected 3 efforts, got 2'), ([0.0, 0.0, 0.0, 0.0], 'got 4'),
     ([0.0, math.nan, 0.0], 'non-finite'), ([math.inf, 0.0, 0.0], 'non-finite'),
