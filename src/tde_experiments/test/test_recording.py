@@ -366,7 +366,7 @@ def _stamp(msg, k: int) -> None:
 
 def _record_from_a_late_peer(harness, out: str, duration: float, published: dict,
                              matched: dict) -> tuple[int, str]:
-    """Run ``record`` against a peer whose /joint_states comes late; its exit code, output."""
+    """Run ``record`` against a late /joint_states publisher; its exit code and output."""
     node = harness.create_node('record_start_peer')
     latched = QoSProfile(depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL)
     state_pub = node.create_publisher(ControllerState, '/tde_fuzzy_controller/state', latched)
@@ -376,8 +376,8 @@ def _record_from_a_late_peer(harness, out: str, duration: float, published: dict
         st = ControllerState()
         _stamp(st, k)
         state_pub.publish(st)
-    env = dict(os.environ, ROS_DOMAIN_ID=str(harness.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-               PYTHONUNBUFFERED='1')
+    env = dict(os.environ, ROS_DOMAIN_ID=str(harness.domain_id),
+               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
     proc = subprocess.Popen(
         _record_command() + ['-o', out, '--duration', str(duration), '--no-config',
                              '/joint_states', '/tde_fuzzy_controller/state',
