@@ -58,6 +58,7 @@ import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos_overriding_options import QoSOverridingOptions
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64MultiArray
@@ -120,7 +121,11 @@ class PumaSimNode(Node):
         self._clock_pub = self.create_publisher(Clock, '/clock', QoSProfile(depth=10))
         # Diagnostics keep their last 100 messages for late-joining readers (a recorder).
         diagnostics = QoSProfile(depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self._gt_pub = self.create_publisher(GroundTruth, '~/ground_truth', diagnostics)
+        # Its depth can be raised with qos_overrides./puma_sim/ground_truth.publisher.depth: a
+        # reader more than `depth` messages behind loses them (lockstep runs do not wait).
+        self._gt_pub = self.create_publisher(
+            GroundTruth, '~/ground_truth', diagnostics,
+            qos_overriding_options=QoSOverridingOptions.with_default_policies())
         self._timing_pub = self.create_publisher(RealtimeTiming, '~/timing', diagnostics)
         self._timing = TimingWindow(time.monotonic_ns())
         self._cmd_sub = self.create_subscription(

@@ -112,6 +112,15 @@ def _ros_args(params_file: str | None, overrides: Mapping[str, object]) -> list[
     return args
 
 
+#: History depth of the monitor's readers and, in lockstep, of the diagnostics publishers.
+MONITOR_DEPTH = 5000
+
+
+def _depth_override(topic: str) -> str:
+    """Return the standard parameter that sets the depth of ``topic``'s publisher."""
+    return f'qos_overrides.{topic}.publisher.depth'
+
+
 def share_file(package: str, *parts: str) -> str:
     from ament_index_python.packages import get_package_share_directory
     return os.path.join(get_package_share_directory(package), *parts)
@@ -153,9 +162,16 @@ class ClosedLoop:
         # In lockstep a wall-clock pause is no hazard (simulated time stops too): the
         # controller's watchdog waits longer than the simulator's 1 s re-send.
         lockstep = sim_overrides['mode'] == 'lockstep'
+        # In lockstep nothing waits for this process's readers (the monitor, a recorder), so
+        # the diagnostics publishers keep MONITOR_DEPTH messages for a reader that falls
+        # behind (the 100 of their default is 80 ms of a lockstep run; a busy test process
+        # on 2 cores lost 280 states in a row).
+        if lockstep:
+            sim_overrides.setdefault(_depth_override('/puma_sim/ground_truth'), MONITOR_DEPTH)
         # The computed-torque baseline gets the simulated arm as its model.
         ctrl_overrides = {'law': law, 'ctc.model': ARM_MODEL_FACTORY,
-                          **({'state_timeout': 5.0} if lockstep else {}),
+                          **({'state_timeout': 5.0,
+                              _depth_override(_STATE_TOPIC): MONITOR_DEPTH} if lockstep else {}),
                           **(controller_params or {})}
         self._commands = {
             'sim': _executable('puma_sim_bridge', 'sim') + _ros_args(
@@ -502,7 +518,7 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
                                      domain_id=domain_id, log_dir=log_dir,
                                      relay_params=relay_params)
     with loop:
-        qos = QoSProfile(depth=2000, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        qos = QoSProfile(depth=MONITOR_DEPTH, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         subs = [loop.node.create_subscription(ControllerState, _STATE_TOPIC,
                                               monitor.on_state, qos),
                 loop.node.create_subscription(GroundTruth, '/puma_sim/ground_truth',

@@ -26,7 +26,7 @@ from typing import Optional
 
 import numpy as np
 
-from tde_experiments.bags.recorder import _SEPARATOR, RUN_CONFIG_KEY
+from tde_experiments.bags.recorder import IDL_SEPARATOR, RUN_CONFIG_KEY
 
 __all__ = ['CONTROLLER_STATE', 'GROUND_TRUTH', 'RunData', 'crop', 'read_bag', 'split_runs',
            'tde_msgs_directory', 'typestore_for']
@@ -158,7 +158,7 @@ def typestore_for(connections=()):
             if conn.msgdef.format == MessageDefinitionFormat.MSG and data.strip():
                 types.update(get_types_from_msg(data, conn.msgtype))
             elif conn.msgdef.format == MessageDefinitionFormat.IDL and data.strip():
-                sep = _SEPARATOR
+                sep = IDL_SEPARATOR
                 for part in (data.split(sep)[1:] if data.startswith(sep) else [data]):
                     types.update(get_types_from_idl(part.split('\n', 1)[1]
                                                     if part.startswith('IDL: ') else part))

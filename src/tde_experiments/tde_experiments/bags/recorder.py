@@ -89,7 +89,7 @@ RUN_CONFIG_KEY = 'tde_fuzzy.run_config'
 #: custom_data key that says which time the bag timestamps are (``header`` or ``receive``).
 TIME_SOURCE_KEY = 'tde_fuzzy.time_source'
 
-_SEPARATOR = '=' * 80 + '\n'
+IDL_SEPARATOR = '=' * 80 + '\n'
 _PRIMITIVES = frozenset((
     'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16', 'uint16',
     'int32', 'uint32', 'int64', 'uint64', 'string', 'wstring'))
@@ -164,7 +164,7 @@ def message_definition(type_name: str) -> str:
             if key in seen:
                 continue
             seen.add(key)
-            text += '\n' + _SEPARATOR + f'MSG: {dep}\n' + expand(dep)
+            text += '\n' + IDL_SEPARATOR + f'MSG: {dep}\n' + expand(dep)
         return text
 
     seen.add(normalize_type_name(type_name))

@@ -58,6 +58,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos_overriding_options import QoSOverridingOptions
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
@@ -118,10 +119,14 @@ class TdeFuzzyControllerNode(Node):
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self._cmd_pub = self._control.create_publisher(
             Float64MultiArray, 'effort_controller/commands', qos)
-        # Diagnostics keep their last 100 messages for late-joining readers (a recorder).
+        # Diagnostics keep their last 100 messages for late-joining readers (a recorder). A
+        # reader that falls further behind loses messages, so the depth can be raised at
+        # start-up with the standard qos_overrides./tde_fuzzy_controller/state.publisher.depth
+        # (the experiment harness does, in lockstep, where nothing waits for its reader).
         self._state_pub = self._control.create_publisher(
             ControllerState, f'{self.get_fully_qualified_name()}/state',
-            QoSProfile(depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+            QoSProfile(depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL),
+            qos_overriding_options=QoSOverridingOptions.with_default_policies())
         self._sub = self._control.create_subscription(
             JointState, 'joint_states', self._on_joint_state, qos)
         # The command of a control step is clipped straight into the message's own buffer
