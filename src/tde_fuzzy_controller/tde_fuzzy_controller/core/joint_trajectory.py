@@ -1,0 +1,372 @@
+"""
+Joint trajectories with ros2_control's joint_trajectory_controller (JTC) semantics, ROS-free.
+
+A trajectory arrives as joint names and waypoints (positions, optional velocities and
+accelerations, ``time_from_start``), with a start time; times are integer nanoseconds
+throughout, because a real robot stamps its joint states with wall-clock time (~1.8e9 s),
+where a float second resolves only ~2.4e-7 s. :func:`plan` checks it as a whole and turns it
+into a :class:`JointTrajectory` that the control step samples into caller-owned arrays.
+
+Semantics (as JTC):
+
+- joints are matched by name, in any order; a subset is allowed, the other joints hold the
+  position they are commanded at when the trajectory is accepted;
+- interpolation always starts from the *current desired state* (position, velocity and
+  acceleration of the reference at the start time), never from the measured one, so that a
+  replacement mid-motion is bumpless;
+- after the last point the reference holds that point (velocity and acceleration zero, as
+  the last point must say, see below);
+- an empty trajectory (no points) means: stop and hold (:meth:`JointTrajectory.hold`).
+
+Interpolation per segment, by what the points carry:
+
+- positions, velocities and accelerations: quintic Hermite (p, v, a matched at both ends);
+- positions and velocities: cubic Hermite (p, v matched; the acceleration jumps at the
+  points, as in JTC);
+- positions alone: the point velocities and accelerations come from the C2 cubic spline
+  through the points (clamped: it leaves with the current desired velocity and arrives at
+  rest), and each segment is the quintic Hermite through those values. The desired
+  acceleration is therefore continuous everywhere, also at the start (the first segment
+  leaves with the current desired acceleration): the TDE law injects M-bar times it, so a
+  jump would be a torque step.
+
+Refused as a whole, with a reason (:class:`TrajectoryError`): unknown or duplicate joint
+names, array lengths that do not match the names, non-finite values, ``time_from_start``
+not increasing (the first may be 0 only if it equals the current position), positions
+outside the joint limits, a velocity (given, or of the interpolation) beyond
+``max_joint_velocity``, a start stamp older than ``max_start_age``, and a last point that
+is not at rest when it gives velocities or accelerations.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+from typing import Sequence
+
+import numpy as np
+
+from tde_fuzzy_controller.core.checks import check_joints, check_vector
+
+__all__ = ['JointTrajectory', 'TrajectoryError', 'TrajectoryLimits', 'TrajectoryPoint', 'plan']
+
+NS = 1_000_000_000
+
+
+class TrajectoryError(ValueError):
+    """A trajectory refused as a whole; ``str(error)`` is the reason."""
+
+
+@dataclass(frozen=True)
+class TrajectoryPoint:
+    """One waypoint, in the order of the trajectory's joint names (rad, rad/s, rad/s^2)."""
+
+    positions: Sequence[float]
+    time_from_start_ns: int
+    velocities: Sequence[float] = ()
+    accelerations: Sequence[float] = ()
+
+
+@dataclass(frozen=True)
+class TrajectoryLimits:
+    """
+    What a trajectory must respect, per controller joint.
+
+    Attributes
+    ----------
+    joints : tuple of str
+        The controller's joint names (the order of every per-joint array).
+    position_lower, position_upper : tuple of float
+        Joint limits, rad (-inf/inf: none).
+    max_joint_velocity : tuple of float
+        Fastest allowed speed, rad/s, of a given velocity and of the interpolation.
+    max_start_age_ns : int
+        A start stamp older than this (ns before now) is refused.
+
+    """
+
+    joints: tuple[str, ...]
+    position_lower: tuple[float, ...]
+    position_upper: tuple[float, ...]
+    max_joint_velocity: tuple[float, ...]
+    max_start_age_ns: int = NS
+
+    def validate(self) -> None:
+        """Raise ValueError naming the first invalid field."""
+        n = check_joints(self.joints)
+        for name in ('position_lower', 'position_upper'):
+            values = getattr(self, name)
+            if len(values) != n or any(math.isnan(v) for v in values):
+                raise ValueError(f'{name}: expected {n} numbers (one per joint)')
+        for i, (lo, hi) in enumerate(zip(self.position_lower, self.position_upper)):
+            if not lo < hi:
+                raise ValueError(f'position limits[{i}]: lower {lo} must be < upper {hi}')
+        check_vector('max_joint_velocity', self.max_joint_velocity, n, strict=True)
+        if not isinstance(self.max_start_age_ns, int) or self.max_start_age_ns < 0:
+            raise ValueError(f'max_start_age_ns = {self.max_start_age_ns!r}: must be an '
+                             'integer >= 0')
+
+
+def _quintic_coefficients(h: float, p0, v0, a0, p1, v1, a1) -> np.ndarray:
+    """Return (6, n) coefficients c_k of p(tau) = sum c_k tau^k, tau in [0, h] s."""
+    c0, c1, c2 = p0, v0, 0.5 * a0
+    d = p1 - (c0 + c1 * h + c2 * h * h)
+    dv = v1 - (c1 + 2.0 * c2 * h)
+    da = a1 - 2.0 * c2
+    h2, h3 = h * h, h * h * h
+    c3 = (10.0 * d - 4.0 * dv * h + 0.5 * da * h2) / h3
+    c4 = (-15.0 * d + 7.0 * dv * h - da * h2) / (h3 * h)
+    c5 = (6.0 * d - 3.0 * dv * h + 0.5 * da * h2) / (h3 * h2)
+    return np.array([c0, c1, c2, c3, c4, c5])
+
+
+def _cubic_coefficients(h: float, p0, v0, p1, v1) -> np.ndarray:
+    """Return the cubic Hermite segment as (6, n) quintic coefficients (c4 = c5 = 0)."""
+    d = p1 - p0 - v0 * h
+    dv = v1 - v0
+    c2 = (3.0 * d - dv * h) / (h * h)
+    c3 = (-2.0 * d + dv * h) / (h * h * h)
+    zero = np.zeros_like(p0)
+    return np.array([p0, v0, c2, c3, zero, zero])
+
+
+def _spline_knots(times: np.ndarray, positions: np.ndarray, v_start: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return the velocities and accelerations at ``times`` of the clamped C2 cubic spline.
+
+    ``positions`` is (m + 1, n) at ``times`` (s, from 0); the spline starts with ``v_start``
+    and ends at rest. Solved per joint from the tridiagonal system of the second
+    derivatives (the classic moment equations).
+    """
+    h = np.diff(times)
+    m = len(h)
+    slopes = np.diff(positions, axis=0) / h[:, None]
+    # Moments M_i (accelerations): rows for the clamped ends and the interior continuity.
+    a = np.zeros((m + 1, m + 1))
+    rhs = np.zeros((m + 1, positions.shape[1]))
+    a[0, 0], a[0, 1] = 2.0 * h[0], h[0]
+    rhs[0] = 6.0 * (slopes[0] - v_start)
+    for i in range(1, m):
+        a[i, i - 1], a[i, i], a[i, i + 1] = h[i - 1], 2.0 * (h[i - 1] + h[i]), h[i]
+        rhs[i] = 6.0 * (slopes[i] - slopes[i - 1])
+    a[m, m - 1], a[m, m] = h[m - 1], 2.0 * h[m - 1]
+    rhs[m] = 6.0 * (0.0 - slopes[m - 1])
+    moments = np.linalg.solve(a, rhs)
+    vel = np.empty_like(positions)
+    vel[:-1] = slopes - h[:, None] * (2.0 * moments[:-1] + moments[1:]) / 6.0
+    vel[-1] = slopes[-1] + h[-1] * (moments[-2] + 2.0 * moments[-1]) / 6.0
+    return vel, moments
+
+
+class JointTrajectory:
+    """
+    A planned reference for every controller joint: piecewise quintic in time.
+
+    Sampled with :meth:`sample` at integer-ns times; before the start it is the state it
+    started from, after the end it holds the last point.
+    """
+
+    def __init__(self, start_ns: int, knots_ns: np.ndarray, coefficients: np.ndarray,
+                 final: np.ndarray):
+        self.start_ns = int(start_ns)
+        self._knots_ns = knots_ns            # (m + 1,) ns from start_ns, knots_ns[0] = 0
+        self._coefficients = coefficients    # (m, 6, n)
+        self._final = final                  # (n,) the held last position
+        self.end_ns = self.start_ns + int(knots_ns[-1])
+
+    @classmethod
+    def hold(cls, start_ns: int, q: Sequence[float]) -> 'JointTrajectory':
+        """Return the reference that holds ``q`` (rad) from ``start_ns`` on."""
+        q = np.array(q, dtype=float)
+        return cls(start_ns, np.zeros(1, dtype=np.int64), np.zeros((0, 6, q.size)), q)
+
+    @property
+    def final_positions(self) -> np.ndarray:
+        """Return the position held after the end, rad (a copy)."""
+        return self._final.copy()
+
+    def sample(self, t_ns: int, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> None:
+        """Write the reference at ``t_ns`` (absolute, ns) into ``q``, ``dq``, ``ddq``."""
+        rel = int(t_ns) - self.start_ns
+        knots = self._knots_ns
+        m = len(self._coefficients)
+        if m == 0 or rel >= knots[-1]:
+            q[:] = self._final
+            dq[:] = 0.0
+            ddq[:] = 0.0
+            return
+        if rel <= 0:
+            k, rel = 0, 0
+        else:
+            k = int(np.searchsorted(knots, rel, side='right')) - 1
+        # The offset inside the segment stays an exact integer until here.
+        tau = (rel - int(knots[k])) * 1e-9
+        c = self._coefficients[k]
+        q[:] = c[0] + tau * (c[1] + tau * (c[2] + tau * (c[3] + tau * (c[4] + tau * c[5]))))
+        dq[:] = c[1] + tau * (2.0 * c[2] + tau * (3.0 * c[3] + tau * (4.0 * c[4]
+                                                                      + tau * 5.0 * c[5])))
+        ddq[:] = 2.0 * c[2] + tau * (6.0 * c[3] + tau * (12.0 * c[4] + tau * 20.0 * c[5]))
+
+
+def _finite(label: str, values, n: int) -> np.ndarray:
+    try:
+        array = np.array(values, dtype=float)
+    except (TypeError, ValueError):
+        raise TrajectoryError(f'{label}: expected numbers, got {values!r}') from None
+    if array.shape != (n,):
+        raise TrajectoryError(f'{label}: expected {n} values (one per named joint), '
+                              f'got {array.size}')
+    if not np.isfinite(array).all():
+        raise TrajectoryError(f'{label}: values must be finite, got {list(array)}')
+    return array
+
+
+def plan(joint_names: Sequence[str], points: Sequence[TrajectoryPoint], start_ns: int,
+         now_ns: int, q_d: Sequence[float], dq_d: Sequence[float], ddq_d: Sequence[float],
+         limits: TrajectoryLimits) -> JointTrajectory:
+    """
+    Check a trajectory as a whole and return the reference that follows it.
+
+    Parameters
+    ----------
+    joint_names : sequence of str
+        Names of the trajectory's columns: any order, any subset of ``limits.joints``.
+    points : sequence of TrajectoryPoint
+        The waypoints; empty: hold the current desired position from ``start_ns``.
+    start_ns : int
+        When ``time_from_start`` counts from, ns (``0``: now, as JTC's zero stamp).
+    now_ns : int
+        The current time, ns (the time of the sample the trajectory is accepted at).
+    q_d, dq_d, ddq_d : sequence of float
+        The current desired state of every controller joint: where the interpolation starts.
+    limits : TrajectoryLimits
+        Joint limits, velocity bound and the oldest accepted start.
+
+    Raises
+    ------
+    TrajectoryError
+        With the reason; nothing else is changed (the caller's motion goes on).
+
+    """
+    q_d = np.array(q_d, dtype=float)
+    dq_d = np.array(dq_d, dtype=float)
+    ddq_d = np.array(ddq_d, dtype=float)
+    start_ns = int(now_ns) if int(start_ns) == 0 else int(start_ns)
+    if now_ns - start_ns > limits.max_start_age_ns:
+        raise TrajectoryError(f'start stamp {(now_ns - start_ns) / NS:.3f} s in the past '
+                              f'(at most {limits.max_start_age_ns / NS:g} s)')
+    names = list(joint_names)
+    if len(set(names)) != len(names):
+        raise TrajectoryError(f'duplicate joint names in {names}')
+    unknown = [j for j in names if j not in limits.joints]
+    if unknown:
+        raise TrajectoryError(f'unknown joints {unknown}; the controller has '
+                              f'{list(limits.joints)}')
+    if not points:
+        return JointTrajectory.hold(start_ns, q_d)
+    if not names:
+        raise TrajectoryError('points without joint names')
+    cols = np.array([limits.joints.index(j) for j in names])
+    m = len(points)
+    k_cols = len(cols)
+    positions = np.empty((m, k_cols))
+    has_v = [len(p.velocities) > 0 for p in points]
+    has_a = [len(p.accelerations) > 0 for p in points]
+    if any(has_a) and not all(has_v):
+        raise TrajectoryError('accelerations given without velocities')
+    if len(set(has_v)) > 1 or len(set(has_a)) > 1:
+        raise TrajectoryError('every point must give the same fields (velocities, '
+                              'accelerations)')
+    velocities = np.zeros((m, k_cols))
+    accelerations = np.zeros((m, k_cols))
+    times = np.empty(m + 1, dtype=np.int64)
+    times[0] = 0
+    for i, p in enumerate(points):
+        positions[i] = _finite(f'points[{i}].positions', p.positions, k_cols)
+        if has_v[i]:
+            velocities[i] = _finite(f'points[{i}].velocities', p.velocities, k_cols)
+        if has_a[i]:
+            accelerations[i] = _finite(f'points[{i}].accelerations', p.accelerations, k_cols)
+        t = p.time_from_start_ns
+        if isinstance(t, bool) or not isinstance(t, (int, np.integer)):
+            raise TrajectoryError(f'points[{i}].time_from_start: expected integer ns')
+        times[i + 1] = t
+    lower = np.array(limits.position_lower)[cols]
+    upper = np.array(limits.position_upper)[cols]
+    outside = np.argwhere((positions < lower) | (positions > upper))
+    if outside.size:
+        i, j = outside[0]
+        raise TrajectoryError(f'points[{i}]: {names[j]} = {positions[i, j]:.6g} rad is '
+                              f'outside its limits [{lower[j]:.6g}, {upper[j]:.6g}]')
+    vmax = np.array(limits.max_joint_velocity)[cols]
+    fast = np.argwhere(np.abs(velocities) > vmax)
+    if fast.size:
+        i, j = fast[0]
+        raise TrajectoryError(f'points[{i}]: {names[j]} velocity {velocities[i, j]:.6g} '
+                              f'rad/s beyond max_joint_velocity {vmax[j]:.6g}')
+    if has_v[-1] and (np.any(velocities[-1] != 0.0) or np.any(accelerations[-1] != 0.0)):
+        raise TrajectoryError('the last point must be at rest (velocities and accelerations '
+                              '0): the reference holds it')
+    # A first point at time 0 must be where the reference is: it cannot jump.
+    if times[1] == 0:
+        if np.any(np.abs(positions[0] - q_d[cols]) > 1e-9):
+            raise TrajectoryError('points[0] at time_from_start 0 must equal the current '
+                                  'desired position (the reference cannot jump)')
+        positions, velocities, accelerations = positions[1:], velocities[1:], accelerations[1:]
+        times = np.delete(times, 1)
+        if len(positions) == 0:
+            return JointTrajectory.hold(start_ns, q_d)
+    if np.any(np.diff(times) <= 0):
+        bad = int(np.argmax(np.diff(times) <= 0))
+        raise TrajectoryError(f'time_from_start must increase: points[{bad}] is not after '
+                              'the one before (or not after 0)')
+    # Knots of the controller joints: the start state, then the points (other joints hold).
+    hold = q_d.copy()
+    p = np.tile(hold, (len(times), 1))
+    v = np.zeros_like(p)
+    a = np.zeros_like(p)
+    p[0], v[0], a[0] = q_d, dq_d, ddq_d
+    p[1:, cols] = positions
+    seconds = times * 1e-9
+    if not has_v[0]:
+        # Positions alone: the C2 spline's velocities and accelerations at the points.
+        spline_v, spline_a = _spline_knots(seconds, p[:, cols], dq_d[cols])
+        v[1:, cols] = spline_v[1:]
+        a[1:, cols] = spline_a[1:]
+        a[-1] = 0.0   # the reference holds the last point: it arrives without acceleration
+    else:
+        v[1:, cols] = velocities
+        a[1:, cols] = accelerations
+    # The joints the trajectory does not name come to rest where they are commanded now
+    # (their rows of p hold q_d; v and a are zero after the start state).
+    segments = []
+    for k in range(len(times) - 1):
+        h = seconds[k + 1] - seconds[k]
+        if has_v[0] and not has_a[0]:
+            segments.append(_cubic_coefficients(h, p[k], v[k], p[k + 1], v[k + 1]))
+        else:
+            segments.append(_quintic_coefficients(h, p[k], v[k], a[k], p[k + 1], v[k + 1],
+                                                  a[k + 1]))
+    coefficients = np.array(segments)
+    _check_speed(coefficients, np.diff(seconds), cols, names, vmax)
+    return JointTrajectory(start_ns, times, coefficients, p[-1].copy())
+
+
+_SPEED_GRID = np.linspace(0.0, 1.0, 65)
+
+
+def _check_speed(coefficients: np.ndarray, durations: np.ndarray, cols: np.ndarray,
+                 names: Sequence[str], vmax: np.ndarray) -> None:
+    """Refuse a trajectory whose interpolated velocity exceeds the bound somewhere."""
+    for k, (c, h) in enumerate(zip(coefficients, durations)):
+        tau = (_SPEED_GRID * h)[:, None]
+        c = c[:, cols]
+        dq = c[1] + tau * (2.0 * c[2] + tau * (3.0 * c[3] + tau * (4.0 * c[4] +
+                                                                   tau * 5.0 * c[5])))
+        fast = np.abs(dq) > vmax
+        if fast.any():
+            i, j = np.argwhere(fast)[0]
+            raise TrajectoryError(
+                f'{names[j]}: the interpolation needs {dq[i, j]:.6g} rad/s in segment {k}, '
+                f'beyond max_joint_velocity {vmax[j]:.6g} (give the points more time)')
