@@ -18,16 +18,6 @@ from tde_fuzzy_controller.fuzzy import (FisConfig, FisError, MamdaniFis, members
 from tde_fuzzy_controller.fuzzy.table import build
 
 
-@pytest.fixture(scope='module')
-def paper():
-    return MamdaniFis(FisConfig.paper())
-
-
-@pytest.fixture(scope='module')
-def paper_101():
-    return MamdaniFis(FisConfig.paper(defuzzifier='centroid_101'))
-
-
 def _polygon_centroid(vertices):
     """Centroid of the piecewise-linear function through ``vertices`` [(y, m), ...]."""
     num = den = 0.0

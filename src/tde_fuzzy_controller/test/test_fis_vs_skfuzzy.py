@@ -9,18 +9,7 @@ import pytest
 import skfuzzy
 from skfuzzy import control as skctrl
 
-from tde_fuzzy_controller.fuzzy import (FisConfig, MamdaniFis, PAPER_INPUT_SETS,
-                                        PAPER_OUTPUT_SETS, PAPER_RULES)
-
-
-@pytest.fixture(scope='module')
-def paper():
-    return MamdaniFis(FisConfig.paper())
-
-
-@pytest.fixture(scope='module')
-def paper_101():
-    return MamdaniFis(FisConfig.paper(defuzzifier='centroid_101'))
+from tde_fuzzy_controller.fuzzy import PAPER_INPUT_SETS, PAPER_OUTPUT_SETS, PAPER_RULES
 
 
 # What skfuzzy.control computes (0.5.0): each antecedent membership by np.interp on the

@@ -16,7 +16,8 @@ import sys
 from typing import Iterable, Sequence
 import xml.etree.ElementTree as ElementTree
 
-__all__ = ['KEYS', 'declared', 'import_all_without', 'imported_keys', 'imported_modules']
+__all__ = ['KEYS', 'declared', 'dependencies', 'import_all_without', 'imported_keys',
+           'imported_modules']
 
 #: rosdep keys of the Python libraries the workspace uses, by top-level module name.
 KEYS = {
@@ -108,3 +109,23 @@ def import_all_without(package: str, forbidden: Sequence[str]) -> int:
     assert proc.returncode == 0, f'{package} imports one of {sorted(forbidden)}:\n' \
                                  f'{proc.stderr[-3000:]}'
     return int(proc.stdout.split()[-1])
+
+
+def _python_files(folder: Path) -> list[Path]:
+    return sorted(p for p in folder.rglob('*.py') if '__pycache__' not in p.parts)
+
+
+def dependencies(package: Path) -> dict[str, tuple[set[str], set[str]]]:
+    """
+    Return, for a package folder, ``{'exec': (declared, imported), 'test': (...)}``.
+
+    ``exec``: package.xml's exec_depend (and depend) against what the code and the launch
+    files import; ``test``: its test_depend against what the tests import besides.
+    """
+    name = package.name
+    code = _python_files(package / name) + _python_files(package / 'launch')
+    needed = imported_keys(code, name)
+    tests = imported_keys(_python_files(package / 'test'), name) - needed
+    xml = package / 'package.xml'
+    return {'exec': (declared(xml, 'exec_depend', 'depend'), needed),
+            'test': (declared(xml, 'test_depend'), tests)}
