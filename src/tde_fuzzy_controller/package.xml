@@ -20,8 +20,10 @@
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>tde_msgs</exec_depend>
   <exec_depend>tde_ros_utils</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
 
   <test_depend>ament_flake8</test_depend>
+  <test_depend>builtin_interfaces</test_depend>
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-scikit-fuzzy-pip</test_depend>

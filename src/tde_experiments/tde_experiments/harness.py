@@ -169,7 +169,9 @@ class ClosedLoop:
         if lockstep:
             sim_overrides.setdefault(_depth_override('/puma_sim/ground_truth'), MONITOR_DEPTH)
         # The computed-torque baseline gets the simulated arm as its model.
+        # The experiments follow the paper's protocol (the controller's default is hold).
         ctrl_overrides = {'law': law, 'ctc.model': ARM_MODEL_FACTORY,
+                          'reference': 'paper_protocol',
                           **({'state_timeout': 5.0,
                               _depth_override(_STATE_TOPIC): MONITOR_DEPTH} if lockstep else {}),
                           **(controller_params or {})}

@@ -53,11 +53,20 @@ tde_fuzzy_controller:
     # Executor of the control thread: events (rclpy EventsExecutor, measured fastest) or
     # single_threaded. Read at start-up.
     executor: events
+    # The reference: hold (the position at activation, until a trajectory arrives on
+    # ~/joint_trajectory) or paper_protocol (the built-in test below; the experiment, demo
+    # and sim_demo.launch.py choose it).
+    reference: hold
+    # Joint limits a trajectory must stay inside (the AT2's, as in simulator.yaml).
+    position_lower: [-2.9670597283903604, -2.356194490192345, -2.6179938779914944]
+    position_upper: [2.9670597283903604, 2.356194490192345, 2.6179938779914944]
     # Built-in reference: every joint goes out to each displacement and back, each move a
     # quintic of move_duration s, starting from the position at activation.
+    # max_start_age: a trajectory stamped longer ago than this, s, is refused.
     trajectory:
       targets_deg: [30.0, 45.0]
       move_duration: 5.0
+      max_start_age: 1.0
     # The Mamdani FIS of TDE-Fuzzy: the paper's section 2.2 exactly. A set is 3 points
     # (triangle a, b, c) or 4 (trapezoid a, b, c, d); the set names and their number are
     # fixed at start-up. fis.file: a MATLAB .fis file that replaces all of this.

@@ -25,12 +25,16 @@ def generate_launch_description():
     simulator_yaml = os.path.join(
         get_package_share_directory('puma_sim_bridge'), 'config', 'simulator.yaml')
     law = LaunchConfiguration('law')
+    reference = LaunchConfiguration('reference')
     mode = LaunchConfiguration('mode')
     # In lockstep a wall-clock pause of the simulator is no hazard (simulated time stops
     # too), so the controller's watchdog waits longer than the simulator's 1 s re-send.
     state_timeout = PythonExpression(["5.0 if '", mode, "' == 'lockstep' else 0.1"])
     return LaunchDescription([
         DeclareLaunchArgument('law', default_value='tdc', description='Control law.'),
+        DeclareLaunchArgument('reference', default_value='paper_protocol',
+                              description='paper_protocol (the built-in test) or hold '
+                                          '(hold, follow ~/joint_trajectory).'),
         DeclareLaunchArgument('mode', default_value='lockstep',
                               description='Simulator mode: lockstep or realtime.'),
         Node(package='puma_sim_bridge', executable='sim', name='puma_sim', output='screen',
@@ -38,6 +42,7 @@ def generate_launch_description():
         Node(package='tde_fuzzy_controller', executable='controller',
              name='tde_fuzzy_controller', output='screen',
              parameters=[controller_yaml, {'law': law, 'state_timeout': state_timeout,
-                                           'ctc.model': CTC_MODEL}],
+                                           'ctc.model': CTC_MODEL,
+                                           'reference': reference}],
              on_exit=Shutdown()),
     ])

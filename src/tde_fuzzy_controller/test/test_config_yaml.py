@@ -50,8 +50,13 @@ def test_schema_defaults_are_the_cores():
                     name
                 checked += 1
                 break
-    # The node's own: control_rate, executor, initial_effort, anti_windup (LawSetup's).
-    assert checked == len(PARAMETERS) - 4
+    # The node's own: control_rate, executor, initial_effort, anti_windup (LawSetup's), and
+    # the trajectory interface's reference, position_lower/upper, trajectory.max_start_age
+    # (TrajectoryLimits: in ns, checked below).
+    assert checked == len(PARAMETERS) - 8
+    from tde_fuzzy_controller.core.joint_trajectory import TrajectoryLimits
+    assert defaults['trajectory.max_start_age'] * 1e9 == \
+        TrajectoryLimits.__dataclass_fields__['max_start_age_ns'].default
     paper = {n: v[0] for n, v in fis_parameters(FisConfig.paper()).items()}
     assert all(defaults[n] == paper[n] for n in paper if n in defaults)
     assert all(n in SCHEMA for n in paper)

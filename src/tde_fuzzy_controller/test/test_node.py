@@ -579,3 +579,95 @@ def test_a_node_name_remap_renames_both_nodes_without_a_clash():
         assert node._control.get_name() == 'arm_control'
         assert node._state_pub.topic_name == '/arm/state'
         assert node.has_parameter('law') and not node._control.has_parameter('law')
+
+
+# --------------------------------------------------------------------------------------
+# The reference: hold (default), trajectories on ~/joint_trajectory, paper_protocol
+
+
+def _trajectory_publisher(harness):
+    from trajectory_msgs.msg import JointTrajectory
+    pub = harness.peer.create_publisher(JointTrajectory, '/tde_fuzzy_controller/joint_trajectory',
+                                        10)
+    assert harness.spin_until(lambda: pub.get_subscription_count() > 0)
+    return pub
+
+
+def _trajectory(names, points, stamp_ns=0):
+    from builtin_interfaces.msg import Duration
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+    msg = JointTrajectory()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 10**9)
+    msg.joint_names = list(names)
+    for positions, t_ns in points:
+        sec, nanosec = divmod(t_ns, 10**9)
+        msg.points.append(JointTrajectoryPoint(positions=list(positions),
+                                               time_from_start=Duration(sec=sec,
+                                                                        nanosec=nanosec)))
+    return msg
+
+
+def _send_trajectory(harness, pub, msg):
+    node = harness.node
+    before = node.trajectories_accepted + node.trajectories_rejected
+    pub.publish(msg)
+    assert harness.spin_until(
+        lambda: node.trajectories_accepted + node.trajectories_rejected > before)
+
+
+def test_hold_is_the_default_reference_and_holds_the_activation_position(harness):
+    node, send, _, states = harness[:4]
+    q0 = [0.1, -0.2, 0.3]
+    for k in range(20):
+        assert send(0.002 * k, q0, effort=[0.0, 20.0, 5.0])
+        np.testing.assert_array_equal(states[-1].position_desired, q0)
+        assert not any(states[-1].velocity_desired)
+    assert node.get_parameter('reference').value == 'hold'
+
+
+def test_a_trajectory_is_followed_from_the_current_desired_state(harness):
+    node, send, _, states = harness[:4]
+    pub = _trajectory_publisher(harness)
+    assert send(0.0, [0.0, 0.0, 0.0])
+    # Elbow and waist only, in that order; the shoulder holds.
+    _send_trajectory(harness, pub, _trajectory(['elbow', 'waist'], [([0.2, -0.1], 10**9)]))
+    assert node.trajectories_accepted == 1, node.last_trajectory_error
+    desired = []
+    for k in range(1, 600):
+        assert send(0.002 * k, states[-1].position_desired)
+        desired.append(list(states[-1].position_desired))
+    desired = np.array(desired)
+    np.testing.assert_allclose(desired[-1], [-0.1, 0.0, 0.2], atol=1e-12)
+    assert (desired[:, 1] == 0.0).all()
+    # It left from rest: the first desired step is tiny (no jump), then it moves smoothly.
+    assert np.abs(desired[0]).max() < 1e-6
+    assert np.abs(np.diff(desired, axis=0)).max() < 0.2 * 2e-3 * 2.0
+
+
+def test_a_bad_trajectory_is_refused_and_the_motion_goes_on(harness):
+    node, send, _, states = harness[:4]
+    pub = _trajectory_publisher(harness)
+    assert send(0.0, [0.0, 0.0, 0.0])
+    _send_trajectory(harness, pub, _trajectory(JOINTS, [([0.3, 0.0, 0.0], 10**9)]))
+    assert send(0.002, states[-1].position_desired)
+    before = list(states[-1].position_desired)
+    for bad in (_trajectory(['waist', 'wrist'], [([0.1, 0.1], 10**9)]),
+                _trajectory(JOINTS, [([0.1, 9.0, 0.0], 10**9)]),
+                _trajectory(JOINTS, [([0.1, 0.0, 0.0], 10**9), ([0.2, 0.0, 0.0], 10**9)])):
+        _send_trajectory(harness, pub, bad)
+    assert node.trajectories_rejected == 3 and node.trajectories_accepted == 1
+    assert 'time_from_start must increase' in node.last_trajectory_error
+    assert send(0.004, states[-1].position_desired)
+    # Still the first trajectory: the reference moved on along it.
+    assert states[-1].position_desired[0] > before[0]
+
+
+@pytest.mark.parametrize('harness', [{'reference': 'paper_protocol'}], indirect=True)
+def test_paper_protocol_refuses_trajectories_and_runs_the_built_in_test(harness):
+    node, send, _, states = harness[:4]
+    pub = _trajectory_publisher(harness)
+    assert send(0.0, [0.0, 0.0, 0.0])
+    _send_trajectory(harness, pub, _trajectory(JOINTS, [([0.3, 0.0, 0.0], 10**9)]))
+    assert 'reference is paper_protocol' in node.last_trajectory_error
+    assert send(1.0, [0.0, 0.0, 0.0])
+    assert states[-1].position_desired[0] > 0.0   # on its way to 30 deg

@@ -86,8 +86,10 @@ def node_step_us(law: str, n: int = 3, samples: int = 20000) -> tuple[dict, dict
     # The samples come as fast as the loop runs, not every 2 ms: a stall of this process
     # (the VM stops it for up to ~0.1 s) must not trip the watchdog and send the rest of
     # the samples down the FAULT path instead of the control step measured here.
+    # The reference of the figures: the paper's protocol, as the core loop samples it.
     overrides = [Parameter('law', value=law), Parameter('joints', value=list(cfg.joints)),
-                 Parameter('state_timeout', value=3600.0)]
+                 Parameter('state_timeout', value=3600.0),
+                 Parameter('reference', value='paper_protocol')]
     # Every per-joint parameter (a list of one number per default joint), repeated to n.
     for name, spec in PARAMETERS.items():
         d = spec.default

@@ -63,7 +63,10 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 from tde_msgs.msg import ControllerState
+from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
+from tde_fuzzy_controller.core.joint_trajectory import (JointTrajectory, NS, plan,
+                                                        TrajectoryError, TrajectoryPoint)
 from tde_fuzzy_controller.core.laws import TdeController
 from tde_fuzzy_controller.ros.fis_parameters import (declare_fis_parameters, FIS_FILE,
                                                      file_values, mirror_fis_file)
@@ -90,7 +93,12 @@ class TdeFuzzyControllerNode(Node):
         self._tde = TdeController(self._settings.setup)
         # The controller that runs: the TDE controller, or a baseline (law pid or ctc).
         self._core = self._settings.baseline or self._tde
-        self._profile: QuinticProfile | None = None
+        self._profile: QuinticProfile | None = None      # reference paper_protocol
+        self._trajectory: JointTrajectory | None = None   # reference hold (and trajectories)
+        self._t_ns = 0                # stamp of the last valid step, integer ns
+        self.trajectories_accepted = 0
+        self.trajectories_rejected = 0
+        self.last_trajectory_error = ''
         n = config.n
         self._sup = Supervisor(config.joints)   # input checks, hold, FAULT, watchdog
         self._q = self._sup.q
@@ -129,6 +137,11 @@ class TdeFuzzyControllerNode(Node):
             qos_overriding_options=QoSOverridingOptions.with_default_policies())
         self._sub = self._control.create_subscription(
             JointState, 'joint_states', self._on_joint_state, qos)
+        # Trajectories are taken on the control thread, between two steps, so that each
+        # starts from the desired state of the last step (no lock, no race).
+        self._traj_sub = self._control.create_subscription(
+            JointTrajectoryMsg, f'{self.get_fully_qualified_name()}/joint_trajectory',
+            self._on_trajectory, QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
         # The command of a control step is clipped straight into the message's own buffer
         # (cheaper than the data setter); it holds the last valid torque while holding.
         self._cmd = Float64MultiArray()
@@ -189,9 +202,9 @@ class TdeFuzzyControllerNode(Node):
         except (ValueError, TypeError, OSError) as err:
             return SetParametersResult(successful=False, reason=str(err))
         self._settings = settings  # one assignment; the control thread picks it up
-        if any(p.name.startswith('trajectory.') for p in params) and \
+        if any(p.name.startswith('trajectory.') or p.name == 'reference' for p in params) and \
                 self._sup.mode == RUNNING:
-            self.get_logger().info('trajectory changed: applies at the next activation')
+            self.get_logger().info('reference changed: applies at the next activation')
         if any(p.name == FIS_FILE for p in params) and values[FIS_FILE]:
             mirror_fis_file(self, values)
         return SetParametersResult(successful=True)
@@ -230,7 +243,11 @@ class TdeFuzzyControllerNode(Node):
         else:
             self._off_nominal(verdict, msg, wall, settings)
             return
-        self._profile.sample(t - self._t0, self._q_d, self._dq_d, self._ddq_d)
+        self._t_ns = stamp.sec * NS + stamp.nanosec
+        if self._trajectory is not None:
+            self._trajectory.sample(self._t_ns, self._q_d, self._dq_d, self._ddq_d)
+        else:
+            self._profile.sample(t - self._t0, self._q_d, self._dq_d, self._ddq_d)
         dt = sup.dt
         effort = self._core.step(self._q, dt, self._q_d, self._dq_d, self._ddq_d)
         if not np.isfinite(effort).all():  # defensive: never send a non-finite torque
@@ -259,7 +276,13 @@ class TdeFuzzyControllerNode(Node):
         # The reported velocity, if any, starts the history moving (a re-activation of a
         # moving arm must not see a phantom acceleration); none: the arm is taken at rest.
         self._core.reset(self._q, tau0, self._reported(msg.velocity), settings.period)
-        self._profile = QuinticProfile(settings.config.trajectory, self._q)
+        if settings.reference == 'hold':
+            stamp = msg.header.stamp
+            self._trajectory = JointTrajectory.hold(stamp.sec * NS + stamp.nanosec, self._q)
+            self._profile = None
+        else:
+            self._trajectory = None
+            self._profile = QuinticProfile(settings.config.trajectory, self._q)
         self._t0 = t
         self._switched = False
         what = 're-activated' if self.activations else 'activated'
@@ -267,6 +290,29 @@ class TdeFuzzyControllerNode(Node):
         self.get_logger().info(
             f'{what} at t={t:.3f} s, q0={np.round(np.degrees(self._q), 4).tolist()} deg, '
             f'tau(t-L) seeded from {source}', throttle_duration_sec=1.0)
+
+    def _on_trajectory(self, msg: JointTrajectoryMsg) -> None:
+        """Take a trajectory as a whole, or refuse it with a reason (the motion goes on)."""
+        try:
+            if self._settings.reference != 'hold':
+                raise TrajectoryError(f'reference is {self._settings.reference}, not hold')
+            if self._trajectory is None:
+                raise TrajectoryError('not active yet (no valid joint state)')
+            points = [TrajectoryPoint(
+                positions=p.positions, velocities=p.velocities, accelerations=p.accelerations,
+                time_from_start_ns=p.time_from_start.sec * NS + p.time_from_start.nanosec)
+                for p in msg.points]
+            start = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
+            self._trajectory = plan(msg.joint_names, points, start, self._t_ns, self._q_d,
+                                    self._dq_d, self._ddq_d, self._settings.trajectory_limits)
+        except TrajectoryError as error:
+            self.trajectories_rejected += 1
+            self.last_trajectory_error = str(error)
+            self.get_logger().warn(f'trajectory refused: {error}')
+            return
+        self.trajectories_accepted += 1
+        self.get_logger().info(f'trajectory of {len(msg.points)} points for '
+                               f'{list(msg.joint_names)} accepted', throttle_duration_sec=1.0)
 
     def _send(self, cmd: Float64MultiArray, when: float) -> None:
         """Publish ``cmd``; remember it and when (perf_counter) for the repeat guard."""

@@ -14,6 +14,28 @@ tde_fuzzy_controller:
     validation:
       not_empty<>: []
       unique<>: []
+  reference:
+    type: string
+    default_value: hold
+    description: 'Source of the reference, from the next activation on: hold (hold the
+      position measured at activation until a trajectory arrives on ~/joint_trajectory, and
+      the last point after one ends) or paper_protocol (the built-in test of trajectory.*:
+      0 -> 30 deg -> 0, 0 -> 45 deg -> 0 from the activation position).'
+    validation:
+      one_of<>: [[hold, paper_protocol]]
+  position_lower:
+    type: double_array
+    default_value: [-2.9670597283903604, -2.356194490192345, -2.6179938779914944]
+    description: Lower joint limits, rad, per joint; a trajectory point below is refused
+      (default the AT2's -170 / -135 / -150 deg).
+    validation:
+      tde_ros_utils::same_size_as: [joints]
+  position_upper:
+    type: double_array
+    default_value: [2.9670597283903604, 2.356194490192345, 2.6179938779914944]
+    description: Upper joint limits, rad, per joint; a trajectory point above is refused.
+    validation:
+      tde_ros_utils::same_size_as: [joints]
   law:
     type: string
     default_value: tdc
@@ -224,6 +246,13 @@ tde_fuzzy_controller:
       description: 'Built-in reference: duration of each quintic move, s.'
       validation:
         gt<>: [0.0]
+    max_start_age:
+      type: double
+      default_value: 1.0
+      description: A trajectory whose header stamp is older than this, s, is refused (a
+        zero stamp means now).
+      validation:
+        gt_eq<>: [0.0]
   # The Mamdani FIS of TDE-Fuzzy; defaults are the paper's (FisConfig.paper()). Set order,
   # breakpoint order, rules naming existing sets and the stability condition are checked
   # when the FIS is built (fuzzy/fis.py).

@@ -17,6 +17,7 @@ from tde_ros_utils.parameter_schema import load_schema, ParameterSpec
 
 from tde_fuzzy_controller.core.baselines import ComputedTorqueConfig, PidConfig
 from tde_fuzzy_controller.core.config import BASELINES, ControllerConfig
+from tde_fuzzy_controller.core.joint_trajectory import TrajectoryLimits
 from tde_fuzzy_controller.core.laws import LawSetup
 from tde_fuzzy_controller.core.supervisor import SupervisorConfig
 from tde_fuzzy_controller.core.trajectory import ProfileConfig
@@ -58,6 +59,8 @@ class Settings:
     baseline: Any = None
     baseline_config: Any = None
     supervision: SupervisorConfig = SupervisorConfig()
+    reference: str = 'hold'
+    trajectory_limits: TrajectoryLimits | None = None
 
     @property
     def config(self) -> ControllerConfig:
@@ -123,7 +126,14 @@ def build_settings(values: Mapping[str, Any], previous: Settings | None = None) 
     supervision.validate(config.n)
     baseline, baseline_config = (_baseline(config, values, previous)
                                  if config.law in BASELINES else (None, None))
+    limits = TrajectoryLimits(
+        joints=config.joints, position_lower=_floats(values, 'position_lower'),
+        position_upper=_floats(values, 'position_upper'),
+        max_joint_velocity=supervision.max_joint_velocity,
+        max_start_age_ns=round(float(values['trajectory.max_start_age']) * 1e9))
+    limits.validate()
     return Settings(setup=LawSetup(config, anti_windup=values['anti_windup']),
                     period=1.0 / rate, initial_effort=values['initial_effort'],
                     baseline=baseline, baseline_config=baseline_config,
-                    supervision=supervision)
+                    supervision=supervision, reference=values['reference'],
+                    trajectory_limits=limits)
