@@ -159,6 +159,11 @@ def _spline_knots(times: np.ndarray, positions: np.ndarray, v_start: np.ndarray
     return vel, moments
 
 
+def _velocity(c: np.ndarray, tau):
+    """Return the derivative of the quintic with coefficients ``c`` at ``tau`` (s)."""
+    return c[1] + tau * (2.0 * c[2] + tau * (3.0 * c[3] + tau * (4.0 * c[4] + tau * 5.0 * c[5])))
+
+
 class JointTrajectory:
     """
     A planned reference for every controller joint: piecewise quintic in time.
@@ -204,8 +209,7 @@ class JointTrajectory:
         tau = (rel - int(knots[k])) * 1e-9
         c = self._coefficients[k]
         q[:] = c[0] + tau * (c[1] + tau * (c[2] + tau * (c[3] + tau * (c[4] + tau * c[5]))))
-        dq[:] = c[1] + tau * (2.0 * c[2] + tau * (3.0 * c[3] + tau * (4.0 * c[4]
-                                                                      + tau * 5.0 * c[5])))
+        dq[:] = _velocity(c, tau)
         ddq[:] = 2.0 * c[2] + tau * (6.0 * c[3] + tau * (12.0 * c[4] + tau * 20.0 * c[5]))
 
 
@@ -360,10 +364,7 @@ def _check_speed(coefficients: np.ndarray, durations: np.ndarray, cols: np.ndarr
                  names: Sequence[str], vmax: np.ndarray) -> None:
     """Refuse a trajectory whose interpolated velocity exceeds the bound somewhere."""
     for k, (c, h) in enumerate(zip(coefficients, durations)):
-        tau = (_SPEED_GRID * h)[:, None]
-        c = c[:, cols]
-        dq = c[1] + tau * (2.0 * c[2] + tau * (3.0 * c[3] + tau * (4.0 * c[4] +
-                                                                   tau * 5.0 * c[5])))
+        dq = _velocity(c[:, cols], (_SPEED_GRID * h)[:, None])
         fast = np.abs(dq) > vmax
         if fast.any():
             i, j = np.argwhere(fast)[0]

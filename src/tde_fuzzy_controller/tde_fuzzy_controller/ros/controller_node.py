@@ -81,6 +81,11 @@ __all__ = ['TdeFuzzyControllerNode', 'main']
 REPEAT_GUARD = 0.2
 
 
+def _ns(time_msg) -> int:
+    """Return a builtin_interfaces Time or Duration as integer nanoseconds."""
+    return time_msg.sec * NS + time_msg.nanosec
+
+
 class TdeFuzzyControllerNode(Node):
     """Thin ROS wrapper around :class:`~tde_fuzzy_controller.core.laws.TdeController`."""
 
@@ -238,12 +243,12 @@ class TdeFuzzyControllerNode(Node):
                 self._core.reset(self._q, self._cmd_view.copy())
                 self._switched = False
                 self.get_logger().info(f'now running {settings.config.law}')
-        elif verdict == Verdict.ACTIVATE:
-            self._activate(msg, t, settings)
-        else:
+        elif verdict != Verdict.ACTIVATE:
             self._off_nominal(verdict, msg, wall, settings)
             return
-        self._t_ns = stamp.sec * NS + stamp.nanosec
+        self._t_ns = _ns(stamp)   # a valid step's stamp: the time trajectories start from
+        if verdict == Verdict.ACTIVATE:
+            self._activate(msg, t, settings)
         if self._trajectory is not None:
             self._trajectory.sample(self._t_ns, self._q_d, self._dq_d, self._ddq_d)
         else:
@@ -277,8 +282,7 @@ class TdeFuzzyControllerNode(Node):
         # moving arm must not see a phantom acceleration); none: the arm is taken at rest.
         self._core.reset(self._q, tau0, self._reported(msg.velocity), settings.period)
         if settings.reference == 'hold':
-            stamp = msg.header.stamp
-            self._trajectory = JointTrajectory.hold(stamp.sec * NS + stamp.nanosec, self._q)
+            self._trajectory = JointTrajectory.hold(self._t_ns, self._q)
             self._profile = None
         else:
             self._trajectory = None
@@ -293,18 +297,18 @@ class TdeFuzzyControllerNode(Node):
 
     def _on_trajectory(self, msg: JointTrajectoryMsg) -> None:
         """Take a trajectory as a whole, or refuse it with a reason (the motion goes on)."""
+        settings = self._settings   # read once
         try:
-            if self._settings.reference != 'hold':
-                raise TrajectoryError(f'reference is {self._settings.reference}, not hold')
+            if settings.reference != 'hold':
+                raise TrajectoryError(f'reference is {settings.reference}, not hold')
             if self._trajectory is None:
                 raise TrajectoryError('not active yet (no valid joint state)')
             points = [TrajectoryPoint(
                 positions=p.positions, velocities=p.velocities, accelerations=p.accelerations,
-                time_from_start_ns=p.time_from_start.sec * NS + p.time_from_start.nanosec)
-                for p in msg.points]
-            start = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
-            self._trajectory = plan(msg.joint_names, points, start, self._t_ns, self._q_d,
-                                    self._dq_d, self._ddq_d, self._settings.trajectory_limits)
+                time_from_start_ns=_ns(p.time_from_start)) for p in msg.points]
+            self._trajectory = plan(msg.joint_names, points, _ns(msg.header.stamp), self._t_ns,
+                                    self._q_d, self._dq_d, self._ddq_d,
+                                    settings.trajectory_limits)
         except TrajectoryError as error:
             self.trajectories_rejected += 1
             self.last_trajectory_error = str(error)
