@@ -10,6 +10,8 @@
        also starts puma_sim_bridge's simulator: that demo needs it installed, the controller
        does not, so it is no dependency. -->
   <exec_depend>ament_index_python</exec_depend>
+  <!-- Optional: ~/follow_joint_trajectory serves its type where it is installed. -->
+  <exec_depend>control_msgs</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
@@ -22,6 +24,7 @@
   <exec_depend>tde_ros_utils</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
 
+  <test_depend>action_msgs</test_depend>
   <test_depend>ament_flake8</test_depend>
   <test_depend>builtin_interfaces</test_depend>
   <test_depend>ament_pep257</test_depend>

@@ -3,14 +3,17 @@
 <package format="3">
   <name>tde_msgs</name>
   <version>0.1.0</version>
-  <description>Messages and services of the TDE-Fuzzy controller and the PUMA (AT2) simulator.</description>
+  <description>Messages, services and the FollowJointTrajectory action of the TDE-Fuzzy controller and the PUMA (AT2) simulator.</description>
   <maintainer email="dev@tde-fuzzy.example">TDE-Fuzzy developers</maintainer>
   <license>Apache-2.0</license>
 
   <buildtool_depend>ament_cmake</buildtool_depend>
   <buildtool_depend>rosidl_default_generators</buildtool_depend>
 
+  <depend>action_msgs</depend>
+  <depend>builtin_interfaces</depend>
   <depend>std_msgs</depend>
+  <depend>trajectory_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
 

@@ -67,6 +67,18 @@ tde_fuzzy_controller:
       targets_deg: [30.0, 45.0]
       move_duration: 5.0
       max_start_age: 1.0
+    # ~/follow_joint_trajectory (JTC's constraints.*, per joint in the order of joints):
+    # path (trajectory) and goal tolerances, rad, 0 = not checked; the default goal velocity
+    # tolerance, rad/s; goal_time, s, 0 = wait for ever. A goal's own tolerances win.
+    constraints:
+      trajectory: [0.0, 0.0, 0.0]
+      goal: [0.0, 0.0, 0.0]
+      stopped_velocity_tolerance: 0.01
+      goal_time: 0.0
+    # The action's type: auto (control_msgs where installed, else tde_msgs), control_msgs or
+    # tde_msgs; its feedback rate, Hz. Read at start-up / at run time.
+    action_type: auto
+    action_monitor_rate: 20.0
     # The Mamdani FIS of TDE-Fuzzy: the paper's section 2.2 exactly. A set is 3 points
     # (triangle a, b, c) or 4 (trapezoid a, b, c, d); the set names and their number are
     # fixed at start-up. fis.file: a MATLAB .fis file that replaces all of this.

@@ -1,4 +1,4 @@
-"""Fixtures shared by the FIS tests: the paper's FIS with both defuzzifiers."""
+"""Fixtures: the paper's FIS with both defuzzifiers (FIS tests), the node harness."""
 
 import pytest
 
@@ -15,3 +15,10 @@ def paper():
 def paper_101():
     """Return the paper's FIS with MATLAB's 101-point centroid."""
     return MamdaniFis(FisConfig.paper(defuzzifier='centroid_101'))
+
+
+@pytest.fixture
+def harness(request):
+    """Start the controller node and a peer (node_harness.start, imported here: rclpy)."""
+    from node_harness import start
+    yield from start(request)

@@ -52,11 +52,17 @@ def test_schema_defaults_are_the_cores():
                 break
     # The node's own: control_rate, executor, initial_effort, anti_windup (LawSetup's), and
     # the trajectory interface's reference, position_lower/upper, trajectory.max_start_age
-    # (TrajectoryLimits: in ns, checked below).
-    assert checked == len(PARAMETERS) - 8
+    # (TrajectoryLimits: in ns, checked below), the action's action_type,
+    # action_monitor_rate and constraints.* (ToleranceDefaults, other names: below).
+    assert checked == len(PARAMETERS) - 14
     from tde_fuzzy_controller.core.joint_trajectory import TrajectoryLimits
+    from tde_fuzzy_controller.core.trajectory_goal import ToleranceDefaults
     assert defaults['trajectory.max_start_age'] * 1e9 == \
         TrajectoryLimits.__dataclass_fields__['max_start_age_ns'].default
+    fields = ToleranceDefaults.__dataclass_fields__
+    assert defaults['constraints.stopped_velocity_tolerance'] == \
+        fields['stopped_velocity'].default
+    assert defaults['constraints.goal_time'] * 1e9 == fields['goal_time_ns'].default
     paper = {n: v[0] for n, v in fis_parameters(FisConfig.paper()).items()}
     assert all(defaults[n] == paper[n] for n in paper if n in defaults)
     assert all(n in SCHEMA for n in paper)

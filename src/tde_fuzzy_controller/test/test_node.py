@@ -1,14 +1,12 @@
 """Node tests of tde_fuzzy_controller with rclpy in-process (no other process)."""
 
 import time
-from typing import Callable, NamedTuple
 
 import fake_arm
+from node_harness import JOINTS, send_trajectory, trajectory, trajectory_publisher
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
 
 from tde_fuzzy_controller.ros.controller_node import TdeFuzzyControllerNode
 from tde_msgs.msg import ControllerState
@@ -16,82 +14,6 @@ from tde_ros_utils.testing import RosTestHarness
 
 # Tier (README, Tests): needs ROS, nodes in-process over DDS.
 pytestmark = pytest.mark.node
-
-JOINTS = ['waist', 'shoulder', 'elbow']
-
-
-class Harness(NamedTuple):
-    """The node under test and the peer's tools around it."""
-
-    node: TdeFuzzyControllerNode
-    send: Callable
-    commands: list
-    states: list
-    peer: object
-    spin_until: Callable
-
-
-#: The default effort_limits: no published torque may exceed them (checked after every test).
-LIMITS = np.array([76.0, 76.0, 38.0])
-
-
-@pytest.fixture
-def harness(request):
-    """
-    Start the controller node and a peer that feeds it states and records its output.
-
-    Indirect parameter: a dict of parameter overrides. By default ``state_timeout`` is 5 s,
-    so that the watchdog stays out of the tests that wait for an answer that never comes;
-    the watchdog tests set it. After the test every published command is checked: finite
-    and within the default effort limits.
-    """
-    overrides = {'state_timeout': 5.0, **getattr(request, 'param', {})}
-    with RosTestHarness() as ros:
-        yield from _harness(ros, overrides)
-
-
-def _harness(ros, overrides):
-    """Build the harness inside ``ros`` (RosTestHarness), yield it, check the torques."""
-    node = ros.add(TdeFuzzyControllerNode(context=ros.context, parameter_overrides=[
-        Parameter(name, value=value) for name, value in overrides.items()]))
-    peer = ros.create_node('peer')
-    commands, states = [], []
-    peer.create_subscription(Float64MultiArray, '/effort_controller/commands',
-                             lambda m: commands.append(list(m.data)), 100)
-    peer.create_subscription(ControllerState, '/tde_fuzzy_controller/state',
-                             states.append, 100)
-    pub = peer.create_publisher(JointState, '/joint_states', 10)
-    spin_until = ros.spin_until
-
-    # Wait for discovery between the two nodes.
-    assert spin_until(lambda: pub.get_subscription_count() > 0 and
-                      node._cmd_pub.get_subscription_count() > 0)
-
-    def send(t, positions, names=JOINTS, effort=None, velocity=None, timeout=0.5):
-        msg = JointState()
-        msg.header.stamp.sec = int(t)
-        msg.header.stamp.nanosec = int(round((t - int(t)) * 1e9))
-        msg.name = list(names)
-        msg.position = [float(x) for x in positions]
-        if effort is not None:
-            msg.effort = [float(x) for x in effort]
-        if velocity is not None:
-            msg.velocity = [float(x) for x in velocity]
-        before, before_states = len(commands), len(states)
-        stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
-
-        def answered():   # the state of this very sample (the watchdog's too carry stamps)
-            return len(commands) > before and any(
-                (m.header.stamp.sec, m.header.stamp.nanosec) == stamp
-                for m in states[before_states:])
-        pub.publish(msg)
-        spin_until(answered, timeout=timeout)
-        return len(commands) > before
-
-    yield Harness(node, send, commands, states, peer, spin_until)
-    published = np.array(commands).reshape(-1, 3)
-    assert np.isfinite(published).all(), 'a non-finite torque was published'
-    assert (np.abs(published) <= LIMITS).all(), 'a torque beyond effort_limits was published'
 
 
 def test_first_state_is_answered_with_the_seeded_holding_torque(harness):
@@ -585,36 +507,6 @@ def test_a_node_name_remap_renames_both_nodes_without_a_clash():
 # The reference: hold (default), trajectories on ~/joint_trajectory, paper_protocol
 
 
-def _trajectory_publisher(harness):
-    from trajectory_msgs.msg import JointTrajectory
-    pub = harness.peer.create_publisher(JointTrajectory, '/tde_fuzzy_controller/joint_trajectory',
-                                        10)
-    assert harness.spin_until(lambda: pub.get_subscription_count() > 0)
-    return pub
-
-
-def _trajectory(names, points, stamp_ns=0):
-    from builtin_interfaces.msg import Duration
-    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
-    msg = JointTrajectory()
-    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 10**9)
-    msg.joint_names = list(names)
-    for positions, t_ns in points:
-        sec, nanosec = divmod(t_ns, 10**9)
-        msg.points.append(JointTrajectoryPoint(positions=list(positions),
-                                               time_from_start=Duration(sec=sec,
-                                                                        nanosec=nanosec)))
-    return msg
-
-
-def _send_trajectory(harness, pub, msg):
-    node = harness.node
-    before = node.trajectories_accepted + node.trajectories_rejected
-    pub.publish(msg)
-    assert harness.spin_until(
-        lambda: node.trajectories_accepted + node.trajectories_rejected > before)
-
-
 def test_hold_is_the_default_reference_and_holds_the_activation_position(harness):
     node, send, _, states = harness[:4]
     q0 = [0.1, -0.2, 0.3]
@@ -627,10 +519,10 @@ def test_hold_is_the_default_reference_and_holds_the_activation_position(harness
 
 def test_a_trajectory_is_followed_from_the_current_desired_state(harness):
     node, send, _, states = harness[:4]
-    pub = _trajectory_publisher(harness)
+    pub = trajectory_publisher(harness)
     assert send(0.0, [0.0, 0.0, 0.0])
     # Elbow and waist only, in that order; the shoulder holds.
-    _send_trajectory(harness, pub, _trajectory(['elbow', 'waist'], [([0.2, -0.1], 10**9)]))
+    send_trajectory(harness, pub, trajectory(['elbow', 'waist'], [([0.2, -0.1], 10**9)]))
     assert node.trajectories_accepted == 1, node.last_trajectory_error
     desired = []
     for k in range(1, 600):
@@ -646,15 +538,15 @@ def test_a_trajectory_is_followed_from_the_current_desired_state(harness):
 
 def test_a_bad_trajectory_is_refused_and_the_motion_goes_on(harness):
     node, send, _, states = harness[:4]
-    pub = _trajectory_publisher(harness)
+    pub = trajectory_publisher(harness)
     assert send(0.0, [0.0, 0.0, 0.0])
-    _send_trajectory(harness, pub, _trajectory(JOINTS, [([0.3, 0.0, 0.0], 10**9)]))
+    send_trajectory(harness, pub, trajectory(JOINTS, [([0.3, 0.0, 0.0], 10**9)]))
     assert send(0.002, states[-1].position_desired)
     before = list(states[-1].position_desired)
-    for bad in (_trajectory(['waist', 'wrist'], [([0.1, 0.1], 10**9)]),
-                _trajectory(JOINTS, [([0.1, 9.0, 0.0], 10**9)]),
-                _trajectory(JOINTS, [([0.1, 0.0, 0.0], 10**9), ([0.2, 0.0, 0.0], 10**9)])):
-        _send_trajectory(harness, pub, bad)
+    for bad in (trajectory(['waist', 'wrist'], [([0.1, 0.1], 10**9)]),
+                trajectory(JOINTS, [([0.1, 9.0, 0.0], 10**9)]),
+                trajectory(JOINTS, [([0.1, 0.0, 0.0], 10**9), ([0.2, 0.0, 0.0], 10**9)])):
+        send_trajectory(harness, pub, bad)
     assert node.trajectories_rejected == 3 and node.trajectories_accepted == 1
     assert 'time_from_start must increase' in node.last_trajectory_error
     assert send(0.004, states[-1].position_desired)
@@ -665,9 +557,9 @@ def test_a_bad_trajectory_is_refused_and_the_motion_goes_on(harness):
 @pytest.mark.parametrize('harness', [{'reference': 'paper_protocol'}], indirect=True)
 def test_paper_protocol_refuses_trajectories_and_runs_the_built_in_test(harness):
     node, send, _, states = harness[:4]
-    pub = _trajectory_publisher(harness)
+    pub = trajectory_publisher(harness)
     assert send(0.0, [0.0, 0.0, 0.0])
-    _send_trajectory(harness, pub, _trajectory(JOINTS, [([0.3, 0.0, 0.0], 10**9)]))
+    send_trajectory(harness, pub, trajectory(JOINTS, [([0.3, 0.0, 0.0], 10**9)]))
     assert 'reference is paper_protocol' in node.last_trajectory_error
     assert send(1.0, [0.0, 0.0, 0.0])
     assert states[-1].position_desired[0] > 0.0   # on its way to 30 deg

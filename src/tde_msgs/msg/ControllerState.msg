@@ -32,3 +32,11 @@ bool[] saturated                # effort was clipped to effort_limits
 float64 sample_interval         # s, from the joint state stamps
 float64 compute_time            # s, wall time from receiving the joint state to the command
                                 # being ready (input checks, reference, law; no DDS publish)
+
+# Trajectories (reference: hold), from ~/joint_trajectory and the follow_joint_trajectory
+# action: counts since start-up, the reason of the last refusal ('' while none), and the
+# action goal being executed ('' while none: its UUID in hex).
+uint32 trajectories_accepted
+uint32 trajectories_rejected
+string last_trajectory_error
+string active_goal

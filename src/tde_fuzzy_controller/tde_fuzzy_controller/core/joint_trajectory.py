@@ -48,13 +48,35 @@ import numpy as np
 
 from tde_fuzzy_controller.core.checks import check_joints, check_vector
 
-__all__ = ['JointTrajectory', 'TrajectoryError', 'TrajectoryLimits', 'TrajectoryPoint', 'plan']
+__all__ = ['ErrorCode', 'JointTrajectory', 'TrajectoryError', 'TrajectoryLimits',
+           'TrajectoryPoint', 'plan']
 
 NS = 1_000_000_000
 
 
+class ErrorCode:
+    """The result codes of control_msgs/action/FollowJointTrajectory (and of tde_msgs')."""
+
+    SUCCESSFUL = 0
+    INVALID_GOAL = -1
+    INVALID_JOINTS = -2
+    OLD_HEADER_TIMESTAMP = -3
+    PATH_TOLERANCE_VIOLATED = -4
+    GOAL_TOLERANCE_VIOLATED = -5
+
+
 class TrajectoryError(ValueError):
-    """A trajectory refused as a whole; ``str(error)`` is the reason."""
+    """
+    A trajectory refused as a whole; ``str(error)`` is the reason.
+
+    ``code`` is the :class:`ErrorCode` an action goal refused for it ends with:
+    INVALID_JOINTS for its joint names, OLD_HEADER_TIMESTAMP for a stale start,
+    INVALID_GOAL otherwise.
+    """
+
+    def __init__(self, reason: str, code: int = ErrorCode.INVALID_GOAL):
+        super().__init__(reason)
+        self.code = code
 
 
 @dataclass(frozen=True)
@@ -259,18 +281,19 @@ def plan(joint_names: Sequence[str], points: Sequence[TrajectoryPoint], start_ns
     start_ns = int(now_ns) if int(start_ns) == 0 else int(start_ns)
     if now_ns - start_ns > limits.max_start_age_ns:
         raise TrajectoryError(f'start stamp {(now_ns - start_ns) / NS:.3f} s in the past '
-                              f'(at most {limits.max_start_age_ns / NS:g} s)')
+                              f'(at most {limits.max_start_age_ns / NS:g} s)',
+                              ErrorCode.OLD_HEADER_TIMESTAMP)
     names = list(joint_names)
     if len(set(names)) != len(names):
-        raise TrajectoryError(f'duplicate joint names in {names}')
+        raise TrajectoryError(f'duplicate joint names in {names}', ErrorCode.INVALID_JOINTS)
     unknown = [j for j in names if j not in limits.joints]
     if unknown:
         raise TrajectoryError(f'unknown joints {unknown}; the controller has '
-                              f'{list(limits.joints)}')
+                              f'{list(limits.joints)}', ErrorCode.INVALID_JOINTS)
     if not points:
         return JointTrajectory.hold(start_ns, q_d)
     if not names:
-        raise TrajectoryError('points without joint names')
+        raise TrajectoryError('points without joint names', ErrorCode.INVALID_JOINTS)
     cols = np.array([limits.joints.index(j) for j in names])
     m = len(points)
     k_cols = len(cols)

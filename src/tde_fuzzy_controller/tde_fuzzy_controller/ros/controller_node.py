@@ -65,7 +65,7 @@ from std_srvs.srv import Trigger
 from tde_msgs.msg import ControllerState
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
-from tde_fuzzy_controller.core.joint_trajectory import (JointTrajectory, NS, plan,
+from tde_fuzzy_controller.core.joint_trajectory import (ErrorCode, JointTrajectory, NS, plan,
                                                         TrajectoryError, TrajectoryPoint)
 from tde_fuzzy_controller.core.laws import TdeController
 from tde_fuzzy_controller.ros.fis_parameters import (declare_fis_parameters, FIS_FILE,
@@ -73,6 +73,7 @@ from tde_fuzzy_controller.ros.fis_parameters import (declare_fis_parameters, FIS
 from tde_fuzzy_controller.ros.parameters import build_settings, PARAMETERS, SCHEMA, Settings
 from tde_fuzzy_controller.core.supervisor import RUNNING, Supervisor, Verdict, WATCHDOG_PERIOD
 from tde_fuzzy_controller.core.trajectory import QuinticProfile
+from tde_fuzzy_controller.ros.trajectory_action import action_type, TrajectoryActionServer
 
 __all__ = ['TdeFuzzyControllerNode', 'main']
 
@@ -147,6 +148,13 @@ class TdeFuzzyControllerNode(Node):
         self._traj_sub = self._control.create_subscription(
             JointTrajectoryMsg, f'{self.get_fully_qualified_name()}/joint_trajectory',
             self._on_trajectory, QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+        # The action too runs on the control thread: a goal is planned between two steps.
+        self._action = TrajectoryActionServer(
+            self._control, action_type(self.get_parameter('action_type').value),
+            f'{self.get_fully_qualified_name()}/follow_joint_trajectory', config.joints,
+            plan=self._plan, refused=self._refused, start=self._start_trajectory,
+            hold_desired=self._hold_desired,
+            defaults=lambda: (self._settings.tolerances, self._settings.feedback_period_ns))
         # The command of a control step is clipped straight into the message's own buffer
         # (cheaper than the data setter); it holds the last valid torque while holding.
         self._cmd = Float64MultiArray()
@@ -167,7 +175,7 @@ class TdeFuzzyControllerNode(Node):
         self._thread.start()
         self.get_logger().info(
             f'law={config.law} joints={list(config.joints)} rate={1.0 / self._settings.period} '
-            'Hz; waiting for joint_states')
+            f'Hz, action {self._action.type_name}; waiting for joint_states')
 
     def _spin_control(self) -> None:
         # spin_once in a loop: rclpy 7.1's EventsExecutor.spin() dispatched nothing here
@@ -182,6 +190,7 @@ class TdeFuzzyControllerNode(Node):
         """Stop the control thread, then destroy both nodes."""
         self._spinning = False
         self._thread.join(timeout=2.0)
+        self._action.destroy()
         self._executor.shutdown()
         self._control.destroy_node()
         close = getattr(self._settings.baseline, 'close', None)
@@ -263,6 +272,12 @@ class TdeFuzzyControllerNode(Node):
         compute_time = time.perf_counter() - wall  # input check to command ready, no DDS
         self._send(self._cmd, wall)
         self.steps += 1
+        outcome = self._action.step(stamp, self._t_ns, self._q, self._q_d, self._dq_d,
+                                    self._ddq_d, self._core)
+        if outcome is not None and outcome.code in (ErrorCode.PATH_TOLERANCE_VIOLATED,
+                                                    ErrorCode.GOAL_TOLERANCE_VIOLATED):
+            # As JTC: a goal that left its tolerances stops where the arm is.
+            self._trajectory = JointTrajectory.hold(self._t_ns, self._q)
         self._publish_state(stamp, dt, ControllerState.STATUS_RUNNING, '', compute_time,
                             settings.config.law, self._cmd)
 
@@ -281,6 +296,7 @@ class TdeFuzzyControllerNode(Node):
         # The reported velocity, if any, starts the history moving (a re-activation of a
         # moving arm must not see a phantom acceleration); none: the arm is taken at rest.
         self._core.reset(self._q, tau0, self._reported(msg.velocity), settings.period)
+        self._action.preempt('the controller was re-activated (the reference restarts here)')
         if settings.reference == 'hold':
             self._trajectory = JointTrajectory.hold(self._t_ns, self._q)
             self._profile = None
@@ -296,27 +312,42 @@ class TdeFuzzyControllerNode(Node):
             f'tau(t-L) seeded from {source}', throttle_duration_sec=1.0)
 
     def _on_trajectory(self, msg: JointTrajectoryMsg) -> None:
-        """Take a trajectory as a whole, or refuse it with a reason (the motion goes on)."""
-        settings = self._settings   # read once
+        """Take a topic trajectory as a whole (it preempts a goal), or refuse it."""
         try:
-            if settings.reference != 'hold':
-                raise TrajectoryError(f'reference is {settings.reference}, not hold')
-            if self._trajectory is None:
-                raise TrajectoryError('not active yet (no valid joint state)')
-            points = [TrajectoryPoint(
-                positions=p.positions, velocities=p.velocities, accelerations=p.accelerations,
-                time_from_start_ns=_ns(p.time_from_start)) for p in msg.points]
-            self._trajectory = plan(msg.joint_names, points, _ns(msg.header.stamp), self._t_ns,
-                                    self._q_d, self._dq_d, self._ddq_d,
-                                    settings.trajectory_limits)
+            trajectory = self._plan(msg)
         except TrajectoryError as error:
-            self.trajectories_rejected += 1
-            self.last_trajectory_error = str(error)
-            self.get_logger().warn(f'trajectory refused: {error}')
+            self._refused(error)   # the motion goes on
             return
+        self._action.preempt('preempted by a trajectory on ~/joint_trajectory')
+        self._start_trajectory(trajectory, f'trajectory of {len(msg.points)} points for '
+                               f'{list(msg.joint_names)}')
+
+    def _plan(self, msg: JointTrajectoryMsg) -> JointTrajectory:
+        """Plan ``msg`` from the last step's desired state; TrajectoryError if refused."""
+        settings = self._settings   # read once
+        if settings.reference != 'hold':
+            raise TrajectoryError(f'reference is {settings.reference}, not hold')
+        if self._trajectory is None or self._sup.mode != RUNNING:
+            raise TrajectoryError('not active (no valid joint state yet, or in FAULT)')
+        points = [TrajectoryPoint(
+            positions=p.positions, velocities=p.velocities, accelerations=p.accelerations,
+            time_from_start_ns=_ns(p.time_from_start)) for p in msg.points]
+        return plan(msg.joint_names, points, _ns(msg.header.stamp), self._t_ns,
+                    self._q_d, self._dq_d, self._ddq_d, settings.trajectory_limits)
+
+    def _refused(self, error: TrajectoryError) -> None:
+        self.trajectories_rejected += 1
+        self.last_trajectory_error = str(error)
+        self.get_logger().warn(f'trajectory refused: {error}')
+
+    def _start_trajectory(self, trajectory: JointTrajectory, what: str) -> None:
+        self._trajectory = trajectory
         self.trajectories_accepted += 1
-        self.get_logger().info(f'trajectory of {len(msg.points)} points for '
-                               f'{list(msg.joint_names)} accepted', throttle_duration_sec=1.0)
+        self.get_logger().info(f'{what} accepted', throttle_duration_sec=1.0)
+
+    def _hold_desired(self) -> None:
+        """Stop the reference at the current desired position (a canceled goal)."""
+        self._trajectory = JointTrajectory.hold(self._t_ns, self._q_d)
 
     def _send(self, cmd: Float64MultiArray, when: float) -> None:
         """Publish ``cmd``; remember it and when (perf_counter) for the repeat guard."""
@@ -372,6 +403,7 @@ class TdeFuzzyControllerNode(Node):
         """In FAULT: log the reason, send the safe torque, publish the FAULT state."""
         reason = self._sup.reason
         self.get_logger().error(reason, throttle_duration_sec=1.0)
+        self._action.preempt(f'stopped by the input supervision: {reason}')
         cmd = self._safe_cmd(settings)
         self._send(cmd, time.perf_counter())
         self._publish_state(stamp, dt, ControllerState.STATUS_FAULT, reason, compute_time,
@@ -421,6 +453,10 @@ class TdeFuzzyControllerNode(Node):
         st.saturated = core.saturated.tolist()
         st.sample_interval = dt
         st.compute_time = compute_time
+        st.trajectories_accepted = self.trajectories_accepted
+        st.trajectories_rejected = self.trajectories_rejected
+        st.last_trajectory_error = self.last_trajectory_error
+        st.active_goal = self._action.active_goal
         self._state_pub.publish(st)
 
 

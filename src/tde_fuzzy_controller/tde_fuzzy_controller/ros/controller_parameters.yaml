@@ -253,6 +253,58 @@ tde_fuzzy_controller:
         zero stamp means now).
       validation:
         gt_eq<>: [0.0]
+  # Execution monitoring of follow_joint_trajectory goals, as joint_trajectory_controller's
+  # constraints.* (which it sets per joint by name; here per joint in the order of joints).
+  constraints:
+    trajectory:
+      type: double_array
+      default_value: [0.0, 0.0, 0.0]
+      description: 'Path tolerance per joint, rad: while a goal''s trajectory runs, |q_d -
+        q| beyond it aborts the goal (PATH_TOLERANCE_VIOLATED) and the arm holds the measured
+        position; 0 = not checked. A goal''s path_tolerance entries override it.'
+      validation:
+        tde_ros_utils::same_size_as: [joints]
+        lower_element_bounds<>: [0.0]
+    goal:
+      type: double_array
+      default_value: [0.0, 0.0, 0.0]
+      description: 'Goal tolerance per joint, rad: after the trajectory''s end the goal
+        succeeds once every |q_last - q| is within it (and every speed within
+        stopped_velocity_tolerance); 0 = not checked. A goal''s goal_tolerance overrides it.'
+      validation:
+        tde_ros_utils::same_size_as: [joints]
+        lower_element_bounds<>: [0.0]
+    stopped_velocity_tolerance:
+      type: double
+      default_value: 0.01
+      description: 'Default goal velocity tolerance, rad/s, of every joint (|dq_d - dq| with
+        dq from the position samples); 0 = not checked.'
+      validation:
+        gt_eq<>: [0.0]
+    goal_time:
+      type: double
+      default_value: 0.0
+      description: 'How long after the trajectory''s end the goal tolerance may still be
+        reached, s, before the goal aborts (GOAL_TOLERANCE_VIOLATED); 0 = wait for ever. A
+        goal''s non-zero goal_time_tolerance overrides it.'
+      validation:
+        gt_eq<>: [0.0]
+  action_type:
+    type: string
+    default_value: auto
+    description: 'Type of ~/follow_joint_trajectory: control_msgs (control_msgs/action/
+      FollowJointTrajectory, what MoveIt sends), tde_msgs (its field-for-field mirror), or
+      auto: control_msgs where it can be imported, else tde_msgs.'
+    read_only: true
+    validation:
+      one_of<>: [[auto, control_msgs, tde_msgs]]
+  action_monitor_rate:
+    type: double
+    default_value: 20.0
+    description: 'Rate of the action''s feedback, Hz of the joint states'' time (a goal''s
+      tolerances are checked at every control step).'
+    validation:
+      gt<>: [0.0]
   # The Mamdani FIS of TDE-Fuzzy; defaults are the paper's (FisConfig.paper()). Set order,
   # breakpoint order, rules naming existing sets and the stability condition are checked
   # when the FIS is built (fuzzy/fis.py).

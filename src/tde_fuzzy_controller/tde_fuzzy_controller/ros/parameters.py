@@ -21,6 +21,7 @@ from tde_fuzzy_controller.core.joint_trajectory import TrajectoryLimits
 from tde_fuzzy_controller.core.laws import LawSetup
 from tde_fuzzy_controller.core.supervisor import SupervisorConfig
 from tde_fuzzy_controller.core.trajectory import ProfileConfig
+from tde_fuzzy_controller.core.trajectory_goal import ToleranceDefaults
 from tde_fuzzy_controller.ros.fis_parameters import FIS_FILE, from_parameters
 
 __all__ = ['PARAMETERS', 'SCHEMA', 'Settings', 'build_settings', 'flatten_parameters']
@@ -61,6 +62,8 @@ class Settings:
     supervision: SupervisorConfig = SupervisorConfig()
     reference: str = 'hold'
     trajectory_limits: TrajectoryLimits | None = None
+    tolerances: ToleranceDefaults | None = None
+    feedback_period_ns: int = 50_000_000
 
     @property
     def config(self) -> ControllerConfig:
@@ -132,8 +135,15 @@ def build_settings(values: Mapping[str, Any], previous: Settings | None = None) 
         max_joint_velocity=supervision.max_joint_velocity,
         max_start_age_ns=round(float(values['trajectory.max_start_age']) * 1e9))
     limits.validate()
+    tolerances = ToleranceDefaults(
+        joints=config.joints, path_position=_floats(values, 'constraints.trajectory'),
+        goal_position=_floats(values, 'constraints.goal'),
+        stopped_velocity=float(values['constraints.stopped_velocity_tolerance']),
+        goal_time_ns=round(float(values['constraints.goal_time']) * 1e9))
+    tolerances.validate()
     return Settings(setup=LawSetup(config, anti_windup=values['anti_windup']),
                     period=1.0 / rate, initial_effort=values['initial_effort'],
                     baseline=baseline, baseline_config=baseline_config,
                     supervision=supervision, reference=values['reference'],
-                    trajectory_limits=limits)
+                    trajectory_limits=limits, tolerances=tolerances,
+                    feedback_period_ns=round(1e9 / float(values['action_monitor_rate'])))
