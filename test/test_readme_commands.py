@@ -32,7 +32,9 @@ import re
 import shlex
 import signal
 import subprocess
+import tempfile
 import time
+import typing
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Optional
@@ -45,7 +47,7 @@ README = ROOT / 'README.md'
 INSTALL = ROOT / 'install'
 # Node executables run until interrupted: started, checked, then SIGINT.
 NODES = {('puma_sim_bridge', 'sim'), ('tde_fuzzy_controller', 'controller'),
-         ('tde_experiments', 'fault_relay')}
+         ('tde_experiments', 'fault_relay'), ('tde_fuzzy_controller', 'trajectory_publisher')}
 # Appended to commands whose protocol would take minutes (never to a --help).
 SHORTER = {
     'demo': ['--duration', '1'],
@@ -228,6 +230,7 @@ class Graph:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.processes: list[tuple[str, subprocess.Popen]] = []
+        self._logs: dict[int, typing.IO] = {}
         self.results: dict[Command, tuple[bool, str]] = {}
         self.ran: dict[tuple, str] = {}  # a command shown twice is run once
         self._clients: dict = {}
@@ -241,8 +244,12 @@ class Graph:
     def start(self, command: Command, argv: list[str], node: Optional[str] = None) -> str:
         """Start a node, wait until it is in the graph (``node``, or any); return its name."""
         before = self.node_names()
-        proc = subprocess.Popen(argv, cwd=self.tmp, env=self.env, text=True,
-                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+        # The output goes to a file: a pipe read only at the end would fill up and block a
+        # node that logs a lot (its control thread with it).
+        log = tempfile.TemporaryFile(mode='w+')
+        proc = subprocess.Popen(argv, cwd=self.tmp, env=self.env, text=True, stdout=log,
+                                stderr=subprocess.STDOUT)
+        self._logs[proc.pid] = log
         self.processes.append((command.text, proc))
 
         def new() -> set[str]:
@@ -263,13 +270,21 @@ class Graph:
         """SIGINT, then the output; kill (and fail later) if it does not exit."""
         if proc.poll() is None:
             proc.send_signal(signal.SIGINT)
+        killed = ''
         try:
-            out, _ = proc.communicate(timeout=20)
+            proc.wait(timeout=20)
         except subprocess.TimeoutExpired:
             proc.kill()
-            out, _ = proc.communicate()
-            out += '\n(killed: no exit within 20 s of SIGINT)'
-        return out
+            proc.wait()
+            killed = '\n(killed: no exit within 20 s of SIGINT)'
+        return self.output(proc) + killed
+
+    def output(self, proc: subprocess.Popen) -> str:
+        """Return what ``proc`` has printed so far."""
+        log = self._logs[proc.pid]
+        log.flush()
+        log.seek(0)
+        return log.read()
 
     def call(self, future, timeout: float = 10.0):
         assert self.spin_until(future.done, timeout), 'no answer from the service'
@@ -351,6 +366,11 @@ def graph(tmp_path_factory):
         package, exe, args = _console_script(ctl.argv)
         g.start(ctl, [str(_executable(package, exe))] + _arguments(args, tmp),
                 '/tde_fuzzy_controller')
+        # Against the lockstep simulator, as sim_demo.launch.py and the harness do: the
+        # real-robot watchdog of 0.1 s of wall time would take this VM's stalls (up to 0.15 s
+        # measured) for outages and FAULT mid-motion (the goal of `ros2 action send_goal`).
+        ok, reason = g.set_parameter('/tde_fuzzy_controller', 'state_timeout', '5.0')
+        assert ok, reason
         yield g
     finally:
         complaints = g.close()
@@ -464,6 +484,108 @@ def check_service_call(command: Command, graph: Graph) -> None:
         assert graph.call(client.call_async(request)) is not None
     finally:
         graph.node.destroy_client(client)
+
+
+def _interface(type_name: str):
+    """Return the class of ``pkg/kind/Name``; control_msgs' action as the node serves it."""
+    import importlib
+    package, kind, cls = type_name.split('/')
+    if type_name == 'control_msgs/action/FollowJointTrajectory':
+        # What the controller's action_type auto serves: tde_msgs' mirror where control_msgs
+        # is absent (the PyPI wheels); its fields are control_msgs', so the YAML is the same.
+        from tde_fuzzy_controller.ros.trajectory_action import action_type
+        return action_type('auto')
+    return getattr(importlib.import_module(f'{package}.{kind}'), cls)
+
+
+def _fill(msg, data: dict):
+    """Set the fields of ``msg`` from a YAML mapping, as ``ros2 topic pub`` does."""
+    import importlib
+    types = msg.get_fields_and_field_types()
+    for key, value in data.items():
+        assert key in types, f'{type(msg).__name__} has no field {key}'
+        kind = types[key]
+        if isinstance(value, dict):
+            _fill(getattr(msg, key), value)
+        elif kind.startswith('sequence<') and '/' in kind:
+            package, name = kind[len('sequence<'):-1].split('/')
+            cls = getattr(importlib.import_module(f'{package}.msg'), name)
+            items = []
+            for item in value:
+                items.append(cls())
+                _fill(items[-1], item)
+            setattr(msg, key, items)
+        elif kind in ('double', 'float'):
+            setattr(msg, key, float(value))
+        elif kind in ('sequence<double>', 'sequence<float>'):
+            setattr(msg, key, [float(v) for v in value])
+        else:
+            setattr(msg, key, value)
+    return msg
+
+
+class _States:
+    """The controller's ~/state as it arrives (its trajectory counters)."""
+
+    def __init__(self, graph: Graph):
+        from tde_msgs.msg import ControllerState
+        self.graph = graph
+        self.last = None
+        self._sub = graph.node.create_subscription(
+            ControllerState, '/tde_fuzzy_controller/state', self._on, 10)
+        assert graph.spin_until(lambda: self.last is not None, 10.0), 'no controller state'
+
+    def _on(self, msg) -> None:
+        self.last = msg
+
+    def close(self) -> None:
+        self.graph.node.destroy_subscription(self._sub)
+
+
+def check_topic_pub(command: Command, graph: Graph) -> None:
+    """``ros2 topic pub --once TOPIC TYPE YAML``: published once; the controller takes it."""
+    words = [w for w in command.argv[3:] if not w.startswith('-')]
+    topic, type_name, text = words
+    msg = _fill(_interface(type_name)(), yaml.safe_load(text))
+    states = _States(graph)
+    pub = graph.node.create_publisher(type(msg), topic, 10)
+    try:
+        assert graph.spin_until(lambda: pub.get_subscription_count() > 0, 10.0), \
+            f'nobody subscribes to {topic}'
+        before = states.last
+        pub.publish(msg)
+        assert graph.spin_until(lambda: states.last.trajectories_accepted >
+                                before.trajectories_accepted or states.last.trajectories_rejected >
+                                before.trajectories_rejected, 10.0), 'the controller did not react'
+        assert states.last.trajectories_rejected == before.trajectories_rejected, \
+            f'refused: {states.last.last_trajectory_error}'
+    finally:
+        graph.node.destroy_publisher(pub)
+        states.close()
+
+
+def check_action_send_goal(command: Command, graph: Graph) -> None:
+    """``ros2 action send_goal [--feedback] NAME TYPE YAML``: the goal must SUCCEED."""
+    from action_msgs.msg import GoalStatus
+    from rclpy.action import ActionClient
+    words = [w for w in command.argv[3:] if not w.startswith('-')]
+    name, type_name, text = words
+    action = _interface(type_name)
+    goal = _fill(action.Goal(), yaml.safe_load(text))
+    client = ActionClient(graph.node, action, name)
+    feedback = []
+    try:
+        assert graph.spin_until(client.server_is_ready, 10.0), f'no action server {name}'
+        sent = client.send_goal_async(goal, feedback_callback=feedback.append)
+        assert graph.spin_until(sent.done, 10.0) and sent.result().accepted
+        result = sent.result().get_result_async()
+        assert graph.spin_until(result.done, 60.0), 'no result within 60 s'
+        answer = result.result()
+        assert answer.status == GoalStatus.STATUS_SUCCEEDED, \
+            (answer.status, answer.result.error_code, answer.result.error_string)
+        assert '--feedback' not in command.argv or feedback, 'no feedback'
+    finally:
+        client.destroy()
 
 
 def check_bag_record(command: Command, graph: Graph) -> None:
@@ -595,6 +717,12 @@ KINDS = [
          'running node (AsyncParameterClient), must succeed and read back', check_param_set),
     Kind(r'ros2 service call \S+ \S+', 'an rclpy client of that type calls the running '
          'node\'s service and gets an answer', check_service_call),
+    Kind(r'ros2 topic pub --once \S+ \S+ .+', 'the YAML filled into the type and published '
+         'once to the running controller, which must accept it (~/state counters)',
+         check_topic_pub),
+    Kind(r'ros2 action send_goal (--feedback )?\S+ \S+ .+', 'an rclpy action client '
+         '(control_msgs\' type: what the node serves here) sends the goal; it must succeed, '
+         'with feedback if asked', check_action_send_goal),
     Kind(r'ros2 bag record .*', 'our record with the same arguments for 3 s against the '
          'running nodes; every topic named gets messages', check_bag_record),
     Kind(r'ros2 launch \S+ \S+.*', 'launch file installed; its arguments declared; its Node '

@@ -11,7 +11,8 @@ setup(
     version='0.1.0',
     packages=find_packages(exclude=['test']),
     # The parameter schema is read with importlib.resources, from the source or installed.
-    package_data={package_name + '.ros': ['controller_parameters.yaml']},
+    package_data={package_name + '.ros': ['controller_parameters.yaml',
+                                          'trajectory_publisher_parameters.yaml']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
@@ -29,6 +30,7 @@ setup(
     entry_points={
         'console_scripts': [
             'controller = tde_fuzzy_controller.ros.controller_node:main',
+            'trajectory_publisher = tde_fuzzy_controller.ros.trajectory_publisher:main',
         ],
     },
 )

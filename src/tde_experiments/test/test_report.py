@@ -78,7 +78,8 @@ def write_bag(path, arrays, config=CONFIG, truth_offset=None, storage='mcap'):
         msg = types[state_type](
             header=header, joint_names=JOINTS, law=laws[i], status=1, status_reason='',
             saturated=np.asarray(arrays['saturated'][i], dtype=bool),
-            sample_interval=L, compute_time=1e-4, **fields)
+            sample_interval=L, compute_time=1e-4, trajectories_accepted=0,
+            trajectories_rejected=0, last_trajectory_error='', active_goal='', **fields)
         writer.write(state_conn, ns, store.serialize_cdr(msg, state_type))
         if truth_conn is not None:
             q_true = arrays['q'][i] + truth_offset

@@ -210,3 +210,20 @@ def test_fault_aborts_the_running_goal(harness):
     status, res = goals.wait(result)
     assert status == GoalStatus.STATUS_ABORTED and res.error_code == Result.INVALID_GOAL
     assert res.error_string.startswith('stopped by the input supervision: FAULT')
+
+
+def test_action_type_control_msgs_needs_control_msgs():
+    """Here (PyPI wheels) control_msgs is absent: asked for, the node refuses to start."""
+    import importlib.util
+    from rclpy.parameter import Parameter
+    from tde_fuzzy_controller.ros.controller_node import TdeFuzzyControllerNode
+    from tde_ros_utils.testing import RosTestHarness
+    with RosTestHarness() as ros:
+        make = lambda: ros.add(TdeFuzzyControllerNode(  # noqa: E731
+            context=ros.context, parameter_overrides=[Parameter('action_type',
+                                                                value='control_msgs')]))
+        if importlib.util.find_spec('control_msgs') is None:
+            with pytest.raises(ValueError, match='control_msgs cannot be imported'):
+                make()
+        else:   # a full ROS install: served (test/test_control_msgs_adapter.py runs a goal)
+            assert make()._action.type_name == 'control_msgs/action/FollowJointTrajectory'

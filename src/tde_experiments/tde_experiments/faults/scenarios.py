@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ['CONTROLLER', 'DURATION', 'LAW', 'ONSET', 'SCENARIOS', 'figures',
+__all__ = ['CONTROLLER', 'DURATION', 'LAW', 'ONSET', 'SCENARIOS', 'figures', 'reset_simulation',
            'reference_band', 'report', 'run_scenario']
 
 DURATION = 10.0
@@ -30,7 +30,8 @@ CONTROLLER = {'trajectory.targets_deg': [30.0]}
 # The events run while the simulator is paused before its state stamped ONSET (pause_at):
 # each takes effect at that step exactly, so every run is the same.
 
-def _call_reset(loop) -> None:
+def reset_simulation(loop) -> None:
+    """Reset the simulated arm to zero (an event of the harness; raises if refused)."""
     from tde_msgs.srv import ResetSimulation
     result = loop.call(ResetSimulation, '/puma_sim/reset',
                        ResetSimulation.Request(initial_positions=[0.0, 0.0, 0.0]))
@@ -58,7 +59,7 @@ SCENARIOS = {
     'delay_spikes_5ms': {'relay': {'delay_spike_period': 1.0,
                                    'delay_spike_duration': 0.005}},
     'controller_restart': {'events': [(ONSET, _restart_controller)]},
-    'simulator_reset': {'events': [(ONSET, _call_reset)]},
+    'simulator_reset': {'events': [(ONSET, reset_simulation)]},
     'payload_0_to_3kg': {'sim': {'payload_mass': 0.0}, 'events': [(ONSET, _set_payload)]},
     'disturbance_pulse': {'relay': {'disturbance_start': ONSET, 'disturbance_duration': 0.1,
                                     'disturbance_torque': [20.0, 20.0, 10.0]}},

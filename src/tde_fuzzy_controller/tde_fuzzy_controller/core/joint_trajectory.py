@@ -244,7 +244,7 @@ def _finite(label: str, values, n: int) -> np.ndarray:
         raise TrajectoryError(f'{label}: expected {n} values (one per named joint), '
                               f'got {array.size}')
     if not np.isfinite(array).all():
-        raise TrajectoryError(f'{label}: values must be finite, got {list(array)}')
+        raise TrajectoryError(f'{label}: values must be finite, got {array.tolist()}')
     return array
 
 

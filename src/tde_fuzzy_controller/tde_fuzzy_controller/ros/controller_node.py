@@ -95,6 +95,7 @@ class TdeFuzzyControllerNode(Node):
         declare_parameters(self, SCHEMA, PARAMETERS)
         declare_fis_parameters(self)
         self._settings: Settings = build_settings(self._values())  # raises on a bad YAML
+        action = action_type(self.get_parameter('action_type').value)   # raises if absent
         config = self._settings.config
         self._tde = TdeController(self._settings.setup)
         # The controller that runs: the TDE controller, or a baseline (law pid or ctc).
@@ -150,9 +151,8 @@ class TdeFuzzyControllerNode(Node):
             self._on_trajectory, QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
         # The action too runs on the control thread: a goal is planned between two steps.
         self._action = TrajectoryActionServer(
-            self._control, action_type(self.get_parameter('action_type').value),
-            f'{self.get_fully_qualified_name()}/follow_joint_trajectory', config.joints,
-            plan=self._plan, refused=self._refused, start=self._start_trajectory,
+            self._control, action, f'{self.get_fully_qualified_name()}/follow_joint_trajectory',
+            config.joints, plan=self._plan, refused=self._refused, start=self._start_trajectory,
             hold_desired=self._hold_desired,
             defaults=lambda: (self._settings.tolerances, self._settings.feedback_period_ns))
         # The command of a control step is clipped straight into the message's own buffer
