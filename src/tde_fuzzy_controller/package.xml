@@ -10,6 +10,7 @@
        also starts puma_sim_bridge's simulator: that demo needs it installed, the controller
        does not, so it is no dependency. -->
   <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <!-- Optional: ~/follow_joint_trajectory serves its type where it is installed. -->
   <exec_depend>control_msgs</exec_depend>
   <exec_depend>launch</exec_depend>
@@ -26,7 +27,6 @@
 
   <test_depend>action_msgs</test_depend>
   <test_depend>ament_flake8</test_depend>
-  <test_depend>builtin_interfaces</test_depend>
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-scikit-fuzzy-pip</test_depend>
