@@ -163,6 +163,19 @@ def test_a_new_goal_preempts_and_a_cancel_holds(interface_run):
     assert np.any(run.position_desired[after][0] != 0.0)
 
 
+def test_replacing_a_motion_midway_is_bumpless(interface_run):
+    """At 6.6 s a second goal replaces the first mid-motion: no torque step beyond the rest."""
+    run, _ = interface_run
+    steps = np.abs(np.diff(run.effort, axis=0))          # |tau_k+1 - tau_k| per joint
+    t = run.t[1:]
+    window = (t >= 6.6 - 0.01) & (t <= 6.6 + 0.05)          # the replacement and its wake
+    moving = (t >= 6.05) & (t <= 7.2) & ~window              # the same motion, elsewhere
+    replacement, ordinary = steps[window].max(axis=0), steps[moving].max(axis=0)
+    print(f'\nreplacement: largest torque step {np.round(replacement, 3)} N m, elsewhere in '
+          f'the motion {np.round(ordinary, 3)} N m')
+    assert np.all(replacement <= ordinary), (replacement, ordinary)
+
+
 def test_every_torque_stays_finite_and_within_limits(interface_run):
     run, _ = interface_run
     assert np.isfinite(run.applied_effort).all()

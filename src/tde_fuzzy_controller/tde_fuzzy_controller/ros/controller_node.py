@@ -38,6 +38,13 @@ ddq(t-L) = 0, s = 0) and seed - Mbar KD dq0 for one moving at dq0, so the comman
 at most |seed - last published torque| + Mbar KD |dq0|; pid starts from the seed too
 (within its i_clamp), ctc from its model's holding torque.
 
+The reference: ``reference: hold`` (the default) holds the activation position and takes
+motions from ``~/joint_trajectory`` (trajectory_msgs/JointTrajectory) and the
+``~/follow_joint_trajectory`` action (:mod:`.trajectory_action`), both handled on the control
+thread between two steps, planned from the last step's desired state
+(:mod:`~tde_fuzzy_controller.core.joint_trajectory`); ``paper_protocol`` runs the built-in
+test (:mod:`~tde_fuzzy_controller.core.trajectory`).
+
 Output: every published torque is finite and within ``effort_limits``: the command is clipped
 into the message as the last operation before publishing, and a non-finite torque of the
 law is never sent (FAULT instead).
