@@ -66,10 +66,13 @@ def build(ros, overrides):
     assert spin_until(lambda: pub.get_subscription_count() > 0 and
                       node._cmd_pub.get_subscription_count() > 0)
 
-    def send(t, positions, names=JOINTS, effort=None, velocity=None, timeout=0.5):
+    def send(t, positions, names=JOINTS, effort=None, velocity=None, timeout=0.5,
+             stamp_ns=None):
+        """Publish a joint state stamped ``t`` s (or exactly ``stamp_ns``); True if answered."""
         msg = JointState()
-        msg.header.stamp.sec = int(t)
-        msg.header.stamp.nanosec = int(round((t - int(t)) * 1e9))
+        if stamp_ns is None:
+            stamp_ns = round(t * 1e9)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 10**9)
         msg.name = list(names)
         msg.position = [float(x) for x in positions]
         if effort is not None:

@@ -405,7 +405,7 @@ def test_reset_service_while_running_reactivates_at_the_next_sample(harness):
     assert response.success and 'running' in response.message
     assert send(t, [0.002, 0.0, 0.0], effort=[0.0, 19.0, 5.0])
     assert node.activations == 2
-    assert node._t0 == pytest.approx(t)
+    assert node._trajectory.start_ns == round(t * 1e9)   # the reference restarted here
     np.testing.assert_allclose(commands[-1], [0.0, 19.0, 5.0], rtol=0, atol=1e-12)
 
 
@@ -487,9 +487,9 @@ def test_invalid_parameter_sets_change_nothing_in_the_output(harness):
     assert _call_reset(harness).success  # re-activate: reference and law start again
     without = run(2.0, False)
     assert node.rejected == 0
-    # Equal up to the rounding of the stamps' differences (t = 1.x s against 2.x s); a
-    # parameter that got through would change the torques by orders of magnitude more.
-    np.testing.assert_allclose(with_sets, without, rtol=1e-9, atol=1e-9)
+    # Equal to the bit: the intervals are differences of integer-ns stamps (t = 1.x s against
+    # 2.x s makes no difference); a parameter that got through would change the torques.
+    assert with_sets == without
     assert states[-1].status == ControllerState.STATUS_RUNNING
 
 

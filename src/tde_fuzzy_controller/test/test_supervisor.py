@@ -7,6 +7,7 @@ import threading
 import numpy as np
 import pytest
 
+from tde_fuzzy_controller.core.stamps import NS
 from tde_fuzzy_controller.ros.parameters import build_settings, PARAMETERS
 from tde_fuzzy_controller.core.supervisor import (FAULT, HOLDING, RUNNING, Supervisor,
                                                   SupervisorConfig, Verdict, WAITING,
@@ -19,7 +20,7 @@ NAN = float('nan')
 
 
 class Feed:
-    """Drive a Supervisor like the node does: one sample per control period."""
+    """Drive a Supervisor like the node does: one sample per control period (``t`` in s)."""
 
     def __init__(self, config=CFG, joints=JOINTS):
         self.sup = Supervisor(joints)
@@ -33,7 +34,7 @@ class Feed:
         self.now = self.now + L if now is None else now
         return self.sup.check(list(names), array.array('d', position),
                               array.array('d', velocity), array.array('d', effort),
-                              self.t, self.now, config or self.config, L)
+                              round(self.t * NS), self.now, config or self.config, L)
 
     def watchdog(self, now, config=None):
         self.now = now

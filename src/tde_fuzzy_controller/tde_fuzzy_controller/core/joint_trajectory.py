@@ -3,9 +3,10 @@ Joint trajectories with ros2_control's joint_trajectory_controller (JTC) semanti
 
 A trajectory arrives as joint names and waypoints (positions, optional velocities and
 accelerations, ``time_from_start``), with a start time; times are integer nanoseconds
-throughout, because a real robot stamps its joint states with wall-clock time (~1.8e9 s),
-where a float second resolves only ~2.4e-7 s. :func:`plan` checks it as a whole and turns it
-into a :class:`JointTrajectory` that the control step samples into caller-owned arrays.
+throughout (:mod:`.stamps`), because a real robot stamps its joint states with wall-clock
+time (~1.8e9 s), where a float second resolves only ~2.4e-7 s. :func:`plan` checks it as a
+whole and turns it into a :class:`JointTrajectory` that the control step samples into
+caller-owned arrays.
 
 Semantics (as JTC):
 
@@ -47,11 +48,10 @@ from typing import Sequence
 import numpy as np
 
 from tde_fuzzy_controller.core.checks import check_joints, check_vector
+from tde_fuzzy_controller.core.stamps import NS
 
 __all__ = ['ErrorCode', 'JointTrajectory', 'TrajectoryError', 'TrajectoryLimits',
            'TrajectoryPoint', 'plan']
-
-NS = 1_000_000_000
 
 
 class ErrorCode:

@@ -11,11 +11,13 @@ Checks of a joint state (the reason of a rejection names the check):
 - names: duplicates reject; every configured joint must be present; other names are ignored;
   the order is free (the index per joint is cached for the last name list seen);
 - lengths: ``position`` as long as ``name``; ``velocity`` and ``effort`` empty or as long;
-- stamps: the stamp answered last again is a REPEAT (a lockstep simulator re-sends when our
-  answer was lost: the same command is published again, the sample is not processed twice);
-  closer than 0.9 control periods after the last valid sample it is decimated (SKIP); not
-  after the last valid sample it is rejected; more than ``state_timeout`` after it, the data
-  is back after an outage: FAULT, and the sample is the first of the recovery;
+- stamps, integer ns (:mod:`.stamps`: an interval dt is the difference of two integers,
+  converted to float seconds once, so it does not depend on the epoch of the stamps): the
+  stamp answered last again is a REPEAT (a lockstep simulator re-sends when our answer was
+  lost: the same command is published again, the sample is not processed twice); closer
+  than 0.9 control periods after the last valid sample it is decimated (SKIP); not after
+  the last valid sample it is rejected; more than ``state_timeout`` after it, the data is
+  back after an outage: FAULT, and the sample is the first of the recovery;
 - positions: finite, and physically possible: ``|q - q_last_valid| <= max_joint_velocity *
   dt + 2 position_tolerance`` per joint, dt from the stamps (the tolerance covers noise and
   quantization of both samples).
@@ -43,6 +45,7 @@ from typing import Sequence
 import numpy as np
 
 from tde_fuzzy_controller.core.checks import check_number, check_vector, is_int
+from tde_fuzzy_controller.core.stamps import NS, seconds
 
 __all__ = ['FAULT', 'FAULT_EFFORTS', 'HOLDING', 'RUNNING', 'Supervisor', 'SupervisorConfig',
            'Verdict', 'WAITING', 'WATCHDOG_PERIOD']
@@ -116,7 +119,8 @@ class Supervisor:
     Single-threaded: :meth:`check` and :meth:`watchdog` run in the control thread; only
     :meth:`request_rearm` may be called from another thread (it only counts a request).
     After :meth:`check` returned STEP or ACTIVATE, ``q`` (numpy, the controller's joint
-    order) holds the sample's positions and ``dt`` its interval; ``reason`` says why a
+    order) holds the sample's positions and ``dt`` its interval (float s, from the integer-ns
+    stamps); ``reason`` says why a
     sample was rejected or why the supervisor is in FAULT ('' while running normally).
     """
 
@@ -131,18 +135,18 @@ class Supervisor:
         self.invalid = 0              # rejected samples in a row while running
         self.wall_valid = -math.inf   # steady wall time of the last valid sample, s
         self.wall_received = -math.inf
-        self.t_received: float | None = None   # stamp of the last sample received
+        self.t_received: int | None = None   # stamp of the last sample received, ns
         self._names: list[str] | None = None   # the name list the cache is for
         self._index: tuple[int, ...] = ()
         self._names_error: str | None = None
         self._qv = [0.0] * n          # positions of the last valid sample (floats)
         self._scratch = [0.0] * n     # positions of the sample being checked
-        self._t_valid = 0.0
-        self._t_prev: float | None = None      # stamp of the sample answered last
+        self._t_valid = 0                      # stamp of the last valid sample, ns
+        self._t_prev: int | None = None        # stamp of the sample answered last, ns
         self._fault = ''              # why FAULT was entered / the latest problem
         self._candidates = 0          # consistent samples in a row, in FAULT
         self._q_cand = [0.0] * n
-        self._t_cand = 0.0
+        self._t_cand = 0                       # stamp of the last candidate, ns
         self._force = False           # re-activate at the next valid sample
         self._rearm_requests = 0      # written by request_rearm (another thread)
         self._rearm_seen = 0
@@ -150,13 +154,15 @@ class Supervisor:
     # -- the control path -------------------------------------------------------------------
 
     def check(self, names: Sequence[str], position: Sequence[float],
-              velocity: Sequence[float], effort: Sequence[float], t: float, now: float,
+              velocity: Sequence[float], effort: Sequence[float], t: int, now: float,
               config: SupervisorConfig, period: float) -> int:
         """
         Check one joint state and return the :class:`Verdict`.
 
-        ``t`` is its stamp, s; ``now`` the steady wall time, s; ``period`` the control
-        period, s. Allocation-free on the normal path (valid sample while running).
+        ``t`` is its stamp in integer nanoseconds (``sec * 10**9 + nanosec``: an epoch-sized
+        stamp in float seconds would resolve only 2.4e-7 s); ``now`` the steady wall time,
+        s; ``period`` the control period, s. Allocation-free on the normal path (valid sample
+        while running).
         """
         self.wall_received = now
         self.t_received = t
@@ -176,7 +182,7 @@ class Supervisor:
         mode = self.mode
         if mode == RUNNING and not self._force:
             if reason is None:
-                dt = t - self._t_valid
+                dt = (t - self._t_valid) / NS   # seconds(): inlined on the control path
                 if dt < 0.9 * period:
                     if dt > 0.0:
                         return Verdict.SKIP
@@ -256,7 +262,7 @@ class Supervisor:
     @property
     def since_valid(self) -> float:
         """Return the stamp of the last sample received minus that of the last valid, s."""
-        return (self.t_received or 0.0) - self._t_valid
+        return seconds((self.t_received or 0) - self._t_valid)
 
     @property
     def index(self) -> tuple[int, ...]:
@@ -326,7 +332,7 @@ class Supervisor:
         return (f'{self.joints[i]} moved {abs(x - ref[i]):.4g} rad in {dt:.4g} s, more than '
                 f'max_joint_velocity * dt + 2 position_tolerance = {bound:.4g} rad')
 
-    def _accept(self, t: float, now: float, dt: float) -> None:
+    def _accept(self, t: int, now: float, dt: float) -> None:
         """Take the scratch sample as the last valid one (q, its stamp, its interval)."""
         scratch = self._scratch
         self.q[:] = scratch
@@ -338,7 +344,7 @@ class Supervisor:
         self.invalid = 0
         self.dt = dt
 
-    def _activate(self, t: float, now: float, period: float) -> int:
+    def _activate(self, t: int, now: float, period: float) -> int:
         """Take the scratch sample as the first of a new activation."""
         self._accept(t, now, period)
         self._candidates = 0
@@ -347,7 +353,7 @@ class Supervisor:
         self.reason = ''
         return Verdict.ACTIVATE
 
-    def _reject_running(self, reason: str, t: float, config: SupervisorConfig) -> int:
+    def _reject_running(self, reason: str, t: int, config: SupervisorConfig) -> int:
         """Hold the last valid torque, or enter FAULT once hold_steps are used up."""
         self.rejected += 1
         self.invalid += 1
@@ -375,11 +381,11 @@ class Supervisor:
             way = 'auto_recover off: call ~/reset to re-arm'
         return f'FAULT, {torque}: {self._fault}; {way}'
 
-    def _in_fault(self, reason: str | None, position: Sequence[float], t: float, now: float,
+    def _in_fault(self, reason: str | None, position: Sequence[float], t: int, now: float,
                   config: SupervisorConfig, period: float) -> int:
         """Answer a sample in FAULT: count the recovery, or re-activate."""
         if reason is None:
-            dt = t - self._t_cand
+            dt = seconds(t - self._t_cand)
             if self._candidates and dt < 0.9 * period:
                 if dt > 0.0:
                     return Verdict.SKIP

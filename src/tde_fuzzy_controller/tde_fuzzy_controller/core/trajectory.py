@@ -5,7 +5,10 @@ The paper (section 3) moves every joint from its initial position to a first tar
 in 0-10 s, then to a second target and back in 10-20 s, each move a fifth-order polynomial
 with zero velocity and acceleration at both ends. :class:`QuinticProfile` is that profile for
 any list of targets; it is sampled into caller-owned arrays so that the control step allocates
-nothing.
+nothing, either at a time since its start in seconds (:meth:`QuinticProfile.sample`) or at
+a joint-state stamp in integer nanoseconds (:meth:`QuinticProfile.sample_ns`, the
+controller's way: the time since activation is then a difference of integers, whatever
+the epoch of the stamps).
 """
 
 from __future__ import annotations
@@ -15,6 +18,8 @@ import math
 from typing import Sequence
 
 import numpy as np
+
+from tde_fuzzy_controller.core.stamps import seconds
 
 __all__ = ['ProfileConfig', 'QuinticProfile', 'quintic']
 
@@ -84,18 +89,20 @@ class QuinticProfile:
     The start is the joint position measured when the controller activates, so the reference
     begins exactly where the arm is (no step at activation); with the arm at 0 deg this is the
     paper's absolute 0 -> 30 -> 0 -> 45 -> 0 deg profile. After the last move the reference
-    holds the start.
+    holds the start. ``start_ns`` is the stamp of that activation, integer ns, the origin of
+    :meth:`sample_ns`.
     """
 
-    def __init__(self, config: ProfileConfig, start: Sequence[float]):
+    def __init__(self, config: ProfileConfig, start: Sequence[float], start_ns: int = 0):
         config.validate()
+        self.start_ns = int(start_ns)
         self._start = np.array(start, dtype=float)
         self._targets = [math.radians(x) for x in config.targets_deg]
         self._move = float(config.move_duration)
         self.duration = config.duration
 
     def sample(self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> None:
-        """Write position (rad), velocity (rad/s) and acceleration (rad/s^2) at ``t`` (s)."""
+        """Write position (rad), velocity (rad/s), acceleration (rad/s^2) ``t`` s after start."""
         k = int(t // self._move) if t > 0.0 else 0
         if t <= 0.0 or k >= 2 * len(self._targets):
             q[:] = self._start
@@ -110,3 +117,8 @@ class QuinticProfile:
         q[:] = self._start + amplitude * p
         qd[:] = scale_v * dp
         qdd[:] = scale_v / self._move * ddp
+
+    def sample_ns(self, t_ns: int, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> None:
+        """Write the reference at the stamp ``t_ns`` (absolute, integer ns), as :meth:`sample`."""
+        # Subtract as integers, convert the difference once: independent of the epoch.
+        self.sample(seconds(t_ns - self.start_ns), q, qd, qdd)

@@ -111,7 +111,6 @@ class TdeFuzzyControllerNode(Node):
         self._q_d = np.zeros(n)
         self._dq_d = np.zeros(n)
         self._ddq_d = np.zeros(n)
-        self._t0 = 0.0
         self._stamp = None            # stamp of the last joint state received
         self._switched = False
         self.steps = 0
@@ -243,7 +242,7 @@ class TdeFuzzyControllerNode(Node):
             self._switched = True
         stamp = msg.header.stamp
         self._stamp = stamp
-        t = stamp.sec + 1e-9 * stamp.nanosec
+        t = _ns(stamp)   # integer ns: float seconds of a wall-clock stamp resolve 2.4e-7 s
         sup = self._sup
         verdict = sup.check(msg.name, msg.position, msg.velocity, msg.effort, t, wall,
                             settings.supervision, settings.period)
@@ -255,13 +254,13 @@ class TdeFuzzyControllerNode(Node):
         elif verdict != Verdict.ACTIVATE:
             self._off_nominal(verdict, msg, wall, settings)
             return
-        self._t_ns = _ns(stamp)   # a valid step's stamp: the time trajectories start from
+        self._t_ns = t   # a valid step's stamp: the time trajectories start from
         if verdict == Verdict.ACTIVATE:
             self._activate(msg, t, settings)
         if self._trajectory is not None:
             self._trajectory.sample(self._t_ns, self._q_d, self._dq_d, self._ddq_d)
         else:
-            self._profile.sample(t - self._t0, self._q_d, self._dq_d, self._ddq_d)
+            self._profile.sample_ns(t, self._q_d, self._dq_d, self._ddq_d)
         dt = sup.dt
         effort = self._core.step(self._q, dt, self._q_d, self._dq_d, self._ddq_d)
         if not np.isfinite(effort).all():  # defensive: never send a non-finite torque
@@ -281,7 +280,7 @@ class TdeFuzzyControllerNode(Node):
         self._publish_state(stamp, dt, ControllerState.STATUS_RUNNING, '', compute_time,
                             settings.config.law, self._cmd)
 
-    def _activate(self, msg: JointState, t: float, settings: Settings) -> None:
+    def _activate(self, msg: JointState, t: int, settings: Settings) -> None:
         """(Re-)activate: reset the law with the seed torque, restart the reference here."""
         tau0 = None
         source = 'zero'
@@ -302,13 +301,12 @@ class TdeFuzzyControllerNode(Node):
             self._profile = None
         else:
             self._trajectory = None
-            self._profile = QuinticProfile(settings.config.trajectory, self._q)
-        self._t0 = t
+            self._profile = QuinticProfile(settings.config.trajectory, self._q, t)
         self._switched = False
         what = 're-activated' if self.activations else 'activated'
         self.activations += 1
         self.get_logger().info(
-            f'{what} at t={t:.3f} s, q0={np.round(np.degrees(self._q), 4).tolist()} deg, '
+            f'{what} at t={t / NS:.3f} s, q0={np.round(np.degrees(self._q), 4).tolist()} deg, '
             f'tau(t-L) seeded from {source}', throttle_duration_sec=1.0)
 
     def _on_trajectory(self, msg: JointTrajectoryMsg) -> None:
