@@ -356,7 +356,10 @@ class _Monitor:
         self.n_max = n_max
         self.n_joints = n_joints
         self.period_ns = period_ns
-        self.rows = {'t': np.zeros(n_max), 'qd': np.zeros((n_max, n_joints)),
+        # 'ns': the stamps, integer ns, to match the ground truth and measure the duration
+        # (exact at any epoch); 't': the same in float s, the time axis of the result.
+        self.rows = {'ns': np.zeros(n_max, dtype=np.int64), 't': np.zeros(n_max),
+                     'qd': np.zeros((n_max, n_joints)),
                      'e': np.zeros((n_max, n_joints)), 's': np.zeros((n_max, n_joints)),
                      'tau': np.zeros((n_max, n_joints)), 'ct': np.zeros(n_max)}
         self.count = 0                  # RUNNING steps recorded
@@ -374,10 +377,10 @@ class _Monitor:
         """Record a ControllerState: its stamp, FAULT/HOLDING stamps, RUNNING rows."""
         from tde_msgs.msg import ControllerState
         stamp = msg.header.stamp
-        self.last_state_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+        ns = self.last_state_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
         if msg.status in (ControllerState.STATUS_FAULT, ControllerState.STATUS_HOLDING):
             (self.faults if msg.status == ControllerState.STATUS_FAULT else self.holds).append(
-                stamp.sec + 1e-9 * stamp.nanosec)
+                ns * 1e-9)
         if msg.status != ControllerState.STATUS_RUNNING or self.count >= self.n_max:
             return
         i = self.count
@@ -389,7 +392,8 @@ class _Monitor:
             self.names.extend(msg.joint_names)
         self.last_wall = time.monotonic()
         rows = self.rows
-        rows['t'][i] = stamp.sec + 1e-9 * stamp.nanosec
+        rows['ns'][i] = ns
+        rows['t'][i] = ns * 1e-9
         rows['qd'][i] = msg.position_desired
         rows['e'][i] = msg.position_error
         rows['s'][i] = msg.sliding_variable
@@ -413,7 +417,8 @@ class _Monitor:
             self._run_event()
         if not self.count:
             return False
-        return self.rows['t'][self.count - 1] - self.rows['t'][0] >= self.duration - 1e-9
+        ns = self.rows['ns']
+        return int(ns[self.count - 1] - ns[0]) >= round(self.duration * 1e9)
 
     def _run_event(self) -> None:
         """Settle, act, arm the next pause, resume: the simulator holds the event's state."""
@@ -459,8 +464,7 @@ class _Monitor:
         t = rows['t'][:n]
         true_err = np.full((n, self.n_joints), np.nan)
         stab = np.full(n, np.nan)
-        for i in range(n):
-            ns = int(round(t[i] * 1e9))
+        for i, ns in enumerate(rows['ns'][:n].tolist()):
             if ns in self.truth:
                 q_true, stab[i], _ = self.truth[ns]
                 true_err[i] = rows['qd'][i] - np.asarray(q_true)
