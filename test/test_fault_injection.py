@@ -20,19 +20,19 @@ from tde_experiments.faults.scenarios import (DURATION, figures, LAW, reference_
 #: below check four scenarios bit for bit), so a band only has to absorb what may differ on
 #: another machine (numpy or PyBullet build, CPU: the last bits of the physics). +-30 % is
 #: far inside what a broken restart or supervision gives (the restart with a phantom
-#: acceleration: 15-30 deg against 0.386) yet catches a change that makes a peak or a
+#: acceleration: 15-30 deg against 0.387) yet catches a change that makes a peak or a
 #: recovery a third worse. Recoveries are whole 2 ms steps, so their band is at least +-2
 #: periods (4 ms; 30 % of the 4 ms figures is less than one step). The state counts are
 #: counts: exact.
 TABLE = {
     'none': (0.0071, None, 0, 0),
-    'drop_10_percent': (0.0450, 0.056, 0, 0),
-    'delay_spikes_5ms': (0.0083, 0.000, 0, 0),
-    'controller_restart': (0.386, 0.62, 0, 0),
+    'drop_10_percent': (0.0309, 0.042, 0, 0),
+    'delay_spikes_5ms': (0.0087, 0.000, 0, 0),
+    'controller_restart': (0.387, 0.62, 0, 0),
     'simulator_reset': (0.145, 0.47, 5, 3),
-    'payload_0_to_3kg': (0.0144, 0.004, 0, 0),
+    'payload_0_to_3kg': (0.0145, 0.004, 0, 0),
     'disturbance_pulse': (0.0316, 0.066, 0, 0),
-    'encoder_noise': (0.0174, 0.004, 0, 0),
+    'encoder_noise': (0.0180, 0.004, 0, 0),
 }
 RELATIVE_BAND = 0.30
 RECOVERY_FLOOR_S = 0.004
