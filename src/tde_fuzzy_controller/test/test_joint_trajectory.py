@@ -1,10 +1,11 @@
 """Tests of the JTC-style trajectory planner (ROS-free): interpolation, semantics, refusals."""
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
-from tde_fuzzy_controller.core.joint_trajectory import (JointTrajectory, NS, plan,
+from tde_fuzzy_controller.core.joint_trajectory import (ErrorCode, JointTrajectory, NS, plan,
                                                         TrajectoryError, TrajectoryLimits,
                                                         TrajectoryPoint)
 
@@ -189,3 +190,42 @@ def test_limits_are_validated(kwargs, match):
     from dataclasses import replace
     with pytest.raises(ValueError, match=match):
         replace(LIMITS, **kwargs).validate()
+
+
+def test_a_future_start_lets_the_current_reference_run_until_then():
+    moving = _plan([TrajectoryPoint([0.4, 0.0, 0.0], 2 * NS)], now=0)
+    # At 0.5 s a trajectory stamped to start at 1.0 s arrives (while the first one moves).
+    later = plan(JOINTS, [TrajectoryPoint([-0.2, 0.0, 0.0], NS)], NS, NS // 2, Z, Z, Z,
+                 LIMITS, previous=moving)
+    a, b = (np.zeros(3) for _ in range(2))
+    for t in (NS // 2, 3 * NS // 4, NS - 1):
+        moving.sample(t, a, b, b.copy())
+        q, dq, ddq = np.zeros(3), np.zeros(3), np.zeros(3)
+        later.sample(t, q, dq, ddq)
+        np.testing.assert_array_equal(q, a)   # still the first motion
+    # From 1.0 s on it leaves from the first motion's state there: continuous, C2.
+    state = [np.zeros(3) for _ in range(3)]
+    moving.sample(NS, *state)
+    new = [np.zeros(3) for _ in range(3)]
+    later.sample(NS, *new)
+    for x, y in zip(state, new):
+        np.testing.assert_allclose(x, y, atol=1e-12)
+    assert later.start_ns == NS and later.end_ns == 2 * NS
+    later.sample(2 * NS, *new)
+    np.testing.assert_allclose(new[0], [-0.2, 0.0, 0.0])
+
+
+def test_a_past_start_starts_now_and_leaves_out_the_points_already_past():
+    points = [TrajectoryPoint([0.1, 0.0, 0.0], NS // 10), TrajectoryPoint([0.3, 0.0, 0.0], NS)]
+    # Stamped 0.5 s ago: the first point (at 0.1 s) is past, the second is due in 0.5 s.
+    traj = _plan(points, start=5 * NS - NS // 2)
+    assert traj.start_ns == 5 * NS and traj.end_ns == 5 * NS + NS // 2
+    q, dq, ddq = np.zeros(3), np.zeros(3), np.zeros(3)
+    traj.sample(5 * NS, q, dq, ddq)   # from the current state: no jump
+    np.testing.assert_array_equal(q, Z)
+    traj.sample(traj.end_ns, q, dq, ddq)
+    np.testing.assert_allclose(q, [0.3, 0.0, 0.0])
+    patient = dataclasses.replace(LIMITS, max_start_age_ns=2 * NS)
+    with pytest.raises(TrajectoryError, match='ended 0.300 s ago') as info:
+        _plan(points, start=5 * NS - 13 * NS // 10, limits=patient)
+    assert info.value.code == ErrorCode.OLD_HEADER_TIMESTAMP

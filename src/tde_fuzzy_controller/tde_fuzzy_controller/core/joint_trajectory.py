@@ -15,6 +15,10 @@ Semantics (as JTC):
 - interpolation always starts from the *current desired state* (position, velocity and
   acceleration of the reference at the start time), never from the measured one, so that a
   replacement mid-motion is bumpless;
+- the start: a zero stamp is now; a stamp in the future lets the reference being followed
+  run until then, and the motion leaves from its state at that time; a stamp in the past
+  (at most ``max_start_age``) starts the motion now, each point at its own time, the
+  points already past left out (all past: refused);
 - after the last point the reference holds that point (velocity and acceleration zero, as
   the last point must say, see below);
 - an empty trajectory (no points) means: stop and hold (:meth:`JointTrajectory.hold`).
@@ -190,23 +194,26 @@ class JointTrajectory:
     """
     A planned reference for every controller joint: piecewise quintic in time.
 
-    Sampled with :meth:`sample` at integer-ns times; before the start it is the state it
-    started from, after the end it holds the last point.
+    Sampled with :meth:`sample` at integer-ns times; before the start it is ``before`` (the
+    reference it replaces, which runs until then) or, without one, the state it started from;
+    after the end it holds the last point.
     """
 
     def __init__(self, start_ns: int, knots_ns: np.ndarray, coefficients: np.ndarray,
-                 final: np.ndarray):
+                 final: np.ndarray, before: 'JointTrajectory | None' = None):
         self.start_ns = int(start_ns)
         self._knots_ns = knots_ns            # (m + 1,) ns from start_ns, knots_ns[0] = 0
         self._coefficients = coefficients    # (m, 6, n)
         self._final = final                  # (n,) the held last position
+        self._before = before
         self.end_ns = self.start_ns + int(knots_ns[-1])
 
     @classmethod
-    def hold(cls, start_ns: int, q: Sequence[float]) -> 'JointTrajectory':
+    def hold(cls, start_ns: int, q: Sequence[float],
+             before: 'JointTrajectory | None' = None) -> 'JointTrajectory':
         """Return the reference that holds ``q`` (rad) from ``start_ns`` on."""
         q = np.array(q, dtype=float)
-        return cls(start_ns, np.zeros(1, dtype=np.int64), np.zeros((0, 6, q.size)), q)
+        return cls(start_ns, np.zeros(1, dtype=np.int64), np.zeros((0, 6, q.size)), q, before)
 
     @property
     def final_positions(self) -> np.ndarray:
@@ -216,6 +223,11 @@ class JointTrajectory:
     def sample(self, t_ns: int, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> None:
         """Write the reference at ``t_ns`` (absolute, ns) into ``q``, ``dq``, ``ddq``."""
         rel = int(t_ns) - self.start_ns
+        if self._before is not None:
+            if rel < 0:
+                self._before.sample(t_ns, q, dq, ddq)
+                return
+            self._before = None   # started: the replaced reference is no longer needed
         knots = self._knots_ns
         m = len(self._coefficients)
         if m == 0 or rel >= knots[-1]:
@@ -250,7 +262,7 @@ def _finite(label: str, values, n: int) -> np.ndarray:
 
 def plan(joint_names: Sequence[str], points: Sequence[TrajectoryPoint], start_ns: int,
          now_ns: int, q_d: Sequence[float], dq_d: Sequence[float], ddq_d: Sequence[float],
-         limits: TrajectoryLimits) -> JointTrajectory:
+         limits: TrajectoryLimits, previous: JointTrajectory | None = None) -> JointTrajectory:
     """
     Check a trajectory as a whole and return the reference that follows it.
 
@@ -261,13 +273,19 @@ def plan(joint_names: Sequence[str], points: Sequence[TrajectoryPoint], start_ns
     points : sequence of TrajectoryPoint
         The waypoints; empty: hold the current desired position from ``start_ns``.
     start_ns : int
-        When ``time_from_start`` counts from, ns (``0``: now, as JTC's zero stamp).
+        When ``time_from_start`` counts from, ns (``0``: now, as JTC's zero stamp). Later than
+        now: ``previous`` runs until then and the motion starts from its state there. Earlier
+        (at most ``limits.max_start_age_ns``): the motion starts now, from the current state,
+        each point at its own time; points already past are left out.
     now_ns : int
         The current time, ns (the time of the sample the trajectory is accepted at).
     q_d, dq_d, ddq_d : sequence of float
         The current desired state of every controller joint: where the interpolation starts.
     limits : TrajectoryLimits
         Joint limits, velocity bound and the oldest accepted start.
+    previous : JointTrajectory, optional
+        The reference being followed, for a start in the future (without it such a motion
+        starts now from the current state, its points at their own times).
 
     Raises
     ------
@@ -283,6 +301,15 @@ def plan(joint_names: Sequence[str], points: Sequence[TrajectoryPoint], start_ns
         raise TrajectoryError(f'start stamp {(now_ns - start_ns) / NS:.3f} s in the past '
                               f'(at most {limits.max_start_age_ns / NS:g} s)',
                               ErrorCode.OLD_HEADER_TIMESTAMP)
+    origin, before = int(now_ns), None
+    if start_ns > now_ns:
+        if previous is None and not dq_d.any() and not ddq_d.any():
+            previous = JointTrajectory.hold(now_ns, q_d)   # at rest: wait there
+        if previous is not None:
+            # The current reference runs until the start; the motion leaves from its state
+            # then. (Moving, without it: the motion starts now, its points at their times.)
+            origin, before = start_ns, previous
+            previous.sample(start_ns, q_d, dq_d, ddq_d)
     names = list(joint_names)
     if len(set(names)) != len(names):
         raise TrajectoryError(f'duplicate joint names in {names}', ErrorCode.INVALID_JOINTS)
@@ -291,7 +318,7 @@ def plan(joint_names: Sequence[str], points: Sequence[TrajectoryPoint], start_ns
         raise TrajectoryError(f'unknown joints {unknown}; the controller has '
                               f'{list(limits.joints)}', ErrorCode.INVALID_JOINTS)
     if not points:
-        return JointTrajectory.hold(start_ns, q_d)
+        return JointTrajectory.hold(origin, q_d, before)
     if not names:
         raise TrajectoryError('points without joint names', ErrorCode.INVALID_JOINTS)
     cols = np.array([limits.joints.index(j) for j in names])
@@ -335,19 +362,30 @@ def plan(joint_names: Sequence[str], points: Sequence[TrajectoryPoint], start_ns
     if has_v[-1] and (np.any(velocities[-1] != 0.0) or np.any(accelerations[-1] != 0.0)):
         raise TrajectoryError('the last point must be at rest (velocities and accelerations '
                               '0): the reference holds it')
-    # A first point at time 0 must be where the reference is: it cannot jump.
+    if times[1] < 0 or np.any(np.diff(times[1:]) <= 0):
+        bad = int(np.argmax(np.diff(times[1:]) <= 0)) + 1 if times[1] >= 0 else 0
+        raise TrajectoryError(f'time_from_start must increase: points[{bad}] is not after '
+                              'the one before (or is negative)')
+    # Point times from the origin of the motion; a start in the past leaves points out.
+    times[1:] += start_ns - origin
+    past = int(np.count_nonzero(times[1:] < 0))
+    if past == m:
+        raise TrajectoryError(f'the trajectory ended {-times[-1] / NS:.3f} s ago (start stamp '
+                              f'{(now_ns - start_ns) / NS:.3f} s in the past)',
+                              ErrorCode.OLD_HEADER_TIMESTAMP)
+    if past:
+        positions, velocities, accelerations = \
+            positions[past:], velocities[past:], accelerations[past:]
+        times = np.delete(times, np.arange(1, past + 1))
+    # A point at the origin must be where the reference is: it cannot jump.
     if times[1] == 0:
         if np.any(np.abs(positions[0] - q_d[cols]) > 1e-9):
-            raise TrajectoryError('points[0] at time_from_start 0 must equal the current '
-                                  'desired position (the reference cannot jump)')
+            raise TrajectoryError('a point at the start (time_from_start 0) must equal the '
+                                  'current desired position (the reference cannot jump)')
         positions, velocities, accelerations = positions[1:], velocities[1:], accelerations[1:]
         times = np.delete(times, 1)
         if len(positions) == 0:
-            return JointTrajectory.hold(start_ns, q_d)
-    if np.any(np.diff(times) <= 0):
-        bad = int(np.argmax(np.diff(times) <= 0))
-        raise TrajectoryError(f'time_from_start must increase: points[{bad}] is not after '
-                              'the one before (or not after 0)')
+            return JointTrajectory.hold(origin, q_d, before)
     # Knots of the controller joints: the start state, then the points (other joints hold).
     hold = q_d.copy()
     p = np.tile(hold, (len(times), 1))
@@ -377,7 +415,7 @@ def plan(joint_names: Sequence[str], points: Sequence[TrajectoryPoint], start_ns
                                                   a[k + 1]))
     coefficients = np.array(segments)
     _check_speed(coefficients, np.diff(seconds), cols, names, vmax)
-    return JointTrajectory(start_ns, times, coefficients, p[-1].copy())
+    return JointTrajectory(origin, times, coefficients, p[-1].copy(), before)
 
 
 _SPEED_GRID = np.linspace(0.0, 1.0, 65)

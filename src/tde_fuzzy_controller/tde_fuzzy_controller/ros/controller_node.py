@@ -338,7 +338,8 @@ class TdeFuzzyControllerNode(Node):
             positions=p.positions, velocities=p.velocities, accelerations=p.accelerations,
             time_from_start_ns=_ns(p.time_from_start)) for p in msg.points]
         return plan(msg.joint_names, points, _ns(msg.header.stamp), self._t_ns,
-                    self._q_d, self._dq_d, self._ddq_d, settings.trajectory_limits)
+                    self._q_d, self._dq_d, self._ddq_d, settings.trajectory_limits,
+                    previous=self._trajectory)
 
     def _refused(self, error: TrajectoryError) -> None:
         self.trajectories_rejected += 1
