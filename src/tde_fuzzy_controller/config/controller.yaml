@@ -31,6 +31,13 @@ tde_fuzzy_controller:
     initial_effort: joint_state
     # TDE laws: conditional integration of e in s while a joint is saturated (anti-windup).
     anti_windup: true
+    # TDE laws, while a joint's reference is at rest: the quiet hold (an error within
+    # deadband, rad, counts as zero in s; integral(e) and the anchors of s fade with
+    # fade_time, s; s stays continuous). false: the paper's law at rest too.
+    rest:
+      quiet: true
+      deadband: [9.6e-06, 9.6e-06, 9.6e-06]
+      fade_time: 0.01
     # Input checks. A joint state is rejected if a joint moved more than
     # max_joint_velocity * dt + 2 position_tolerance since the last valid one (rad/s per
     # joint; rad: allowance for noise and quantization of one sample), besides non-finite

@@ -34,12 +34,14 @@ def test_schema_defaults_are_the_cores():
     """The schema repeats the dataclass defaults (the core cannot read YAML): kept equal."""
     from tde_fuzzy_controller.core.baselines import ComputedTorqueConfig, PidConfig
     from tde_fuzzy_controller.core.config import ControllerConfig
+    from tde_fuzzy_controller.core.rest import RestConfig
     from tde_fuzzy_controller.core.supervisor import SupervisorConfig
     from tde_fuzzy_controller.ros.parameters import SCHEMA
     defaults = SCHEMA.defaults()
     core = ControllerConfig()
     owners = {'': (core, SupervisorConfig()), 'pid': (PidConfig(),),
-              'ctc': (ComputedTorqueConfig(),), 'trajectory': (core.trajectory,)}
+              'ctc': (ComputedTorqueConfig(),), 'trajectory': (core.trajectory,),
+              'rest': (RestConfig(),)}
     checked = 0
     for name, value in defaults.items():
         prefix, _, field = name.rpartition('.')

@@ -57,8 +57,11 @@ def test_second_tdc_step_by_hand():
 
 
 def test_unequal_intervals_use_the_general_second_difference():
-    c = _controller(joints=('a',), kp=(0.0,), kd=(0.0,), m_bar=(1.0,), effort_limits=(1e9,),
-                    k=(0.0,), gamma=(0.4,))
+    from tde_fuzzy_controller.core.laws import LawSetup
+    from tde_fuzzy_controller.core.rest import PAPER_REST
+    c = TdeController(LawSetup(ControllerConfig(
+        joints=('a',), kp=(0.0,), kd=(0.0,), m_bar=(1.0,), effort_limits=(1e9,), k=(0.0,),
+        gamma=(0.4,)), rest=PAPER_REST))
     c.reset([0.0], tau0=[0.0])
     z = np.zeros(1)
     # q = t^2 / 2 sampled at t = 0, 0.002, 0.005: ddq is 1 whatever the intervals.

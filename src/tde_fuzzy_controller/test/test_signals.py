@@ -5,6 +5,7 @@ import pytest
 
 from tde_fuzzy_controller.core.config import ControllerConfig
 from tde_fuzzy_controller.core.laws import LawSetup, TdeController
+from tde_fuzzy_controller.core.rest import PAPER_REST
 from tde_fuzzy_controller.core.signals import MeasuredSignals
 from tde_fuzzy_controller.core.trajectory import quintic
 
@@ -68,7 +69,8 @@ def _end_stop_loop(law, anti_windup, duration=4.0):
     """
     cfg = ControllerConfig(joints=('j',), law=law, kp=(100.0,), kd=(20.0,), m_bar=(0.789,),
                            effort_limits=(30.0,), k=(10.0,), gamma=(0.4,))
-    c = TdeController(LawSetup(cfg, anti_windup=anti_windup))
+    # The paper's s: the reference rests between its moves, where the quiet hold would act.
+    c = TdeController(LawSetup(cfg, anti_windup=anti_windup, rest=PAPER_REST))
     bias, m, stop = 20.0, 0.789, 0.3
     c.reset([0.0], [bias])
     q = dq = 0.0

@@ -18,6 +18,10 @@ Saturation: the torque is clipped to the effort limits, and the TDE remembers th
 torque, so its part does not wind up. The one integrator, integral(e) in s, is protected by
 conditional integration while saturated (:class:`~.signals.MeasuredSignals`, ``anti_windup``
 of :class:`LawSetup`, on by default).
+
+At rest: while a joint's reference is at rest (dq_d = ddq_d = 0), s is shaped so that the
+compensator does not hunt against stiction (:mod:`.rest`, ``rest`` of :class:`LawSetup`, on
+by default; off, the paper's law).
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ import numpy as np
 
 from tde_fuzzy_controller.core.compensators import Compensator, make_compensator
 from tde_fuzzy_controller.core.config import BASELINES, ControllerConfig
+from tde_fuzzy_controller.core.rest import QUIET_HOLD, RestConfig
 from tde_fuzzy_controller.fuzzy import MamdaniFis
 from tde_fuzzy_controller.core.signals import ControllerOutputs
 
@@ -45,12 +50,19 @@ class LawSetup:
     ``anti_windup``: integral(e) of s is not integrated on a joint whose previous torque was
     clipped when that would push further into saturation (see
     :class:`~.signals.MeasuredSignals`); False: plain integration, as the paper writes s.
+
+    ``rest``: the shaping of s while the reference is at rest (:mod:`.rest`; default the
+    quiet hold); ``rest.quiet`` False: the paper's s at rest too.
     """
 
-    def __init__(self, config: ControllerConfig, anti_windup: bool = True):
+    def __init__(self, config: ControllerConfig, anti_windup: bool = True,
+                 rest: RestConfig = QUIET_HOLD):
         config.validate()
+        rest.validate(config.n)
         self.config = config
         self.anti_windup = bool(anti_windup)
+        self.rest = rest
+        self.deadband = np.array(rest.deadband if rest.quiet else [0.0] * config.n, dtype=float)
         self.kp = np.array(config.kp, dtype=float)
         self.kd = np.array(config.kd, dtype=float)
         self.m_bar = np.array(config.m_bar, dtype=float)
@@ -101,6 +113,8 @@ class TdeController(ControllerOutputs):
         self._c = np.zeros(n)
         self._c_old = np.zeros(n)
         self._excess = np.zeros(n)   # effort_unsaturated - effort of the last step, N m
+        self._at_rest = np.zeros(n, dtype=bool)   # reference at rest at this step
+        self._still = np.zeros(n, dtype=bool)
 
     @property
     def config(self) -> ControllerConfig:
@@ -142,8 +156,15 @@ class TdeController(ControllerOutputs):
         kp = setup.kp
         kd = setup.kd
         m_bar = setup.m_bar
+        at_rest = None
+        if setup.rest.quiet:
+            at_rest = self._at_rest
+            np.equal(dq_d, 0.0, out=at_rest)
+            np.equal(ddq_d, 0.0, out=self._still)
+            at_rest &= self._still
         self._signals.update(q, dt, q_d, dq_d, kp, kd,
-                             self._excess if setup.anti_windup else None)
+                             self._excess if setup.anti_windup else None,
+                             at_rest, setup.deadband, setup.rest.fade_time)
 
         np.multiply(m_bar, self.ddq_prev, out=self.tde)
         np.subtract(self._tau1, self.tde, out=self.tde)

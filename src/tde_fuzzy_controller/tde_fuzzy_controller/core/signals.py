@@ -7,6 +7,7 @@ same quantities whatever the law.
 
 from __future__ import annotations
 
+import math
 from typing import Sequence
 
 import numpy as np
@@ -29,6 +30,12 @@ class MeasuredSignals:
     torque further into saturation, i.e. when sign(e) == sign(effort_unsaturated - effort)
     of that step. Otherwise the integral, and with it s, grows without bound while the
     motors cannot follow, and the arm overshoots once they can again.
+
+    Quiet hold, opt-in per call (``at_rest``, ``deadband``, ``fade_time`` of :meth:`update`;
+    the reasons in :mod:`.rest`): on a joint whose reference is at rest, s sees 0 instead
+    of an error ``|e| <= deadband`` (a dead zone), and integral(e), e(0) and de(0) fade
+    with the time constant ``fade_time``; where a joint enters or leaves the rest, e(0)
+    moves by the part of e the dead zone hides, so that s is continuous there.
     """
 
     def __init__(self, n: int):
@@ -42,6 +49,11 @@ class MeasuredSignals:
         self._tmp = np.zeros(n)
         self._inc = np.zeros(n)      # trapezoid increment of the integral
         self._integrate = np.ones(n, dtype=bool)
+        self._es = np.zeros(n)       # the error s sees: e, or e through the dead zone
+        self._hidden = np.zeros(n)   # the part of e the dead zone hides from s
+        self._rest = np.zeros(n, dtype=bool)     # joints shaped at the last step
+        self._never = np.zeros(n, dtype=bool)    # at_rest None: no joint at rest
+        self._mask = np.zeros(n, dtype=bool)     # scratch
         self._fresh = True
         self.e = np.zeros(n)
         self.de = np.zeros(n)
@@ -51,8 +63,17 @@ class MeasuredSignals:
 
     @property
     def integral(self) -> np.ndarray:
-        """Return the integral of e so far, rad s (the array itself: read, do not write)."""
+        """
+        Return the integral of e so far, rad s (the array itself: read, do not write).
+
+        At rest (``at_rest`` of :meth:`update`) it is the leaky integral of the dead-zoned e.
+        """
         return self._e_int
+
+    @property
+    def at_rest(self) -> np.ndarray:
+        """Return which joints the last step shaped as at rest (read, do not write)."""
+        return self._rest
 
     def reset(self, q0: Sequence[float], dq0: Sequence[float] | None = None,
               period: float = 0.0) -> None:
@@ -73,16 +94,23 @@ class MeasuredSignals:
             self._q2 -= 2.0 * period * np.asarray(dq0, dtype=float)
             self._dt1 = period
         self._e_int[:] = 0.0
+        self._rest[:] = False
         self._fresh = True
 
     def update(self, q: np.ndarray, dt: float, q_d: np.ndarray, dq_d: np.ndarray,
-               kp: np.ndarray, kd: np.ndarray, excess: np.ndarray | None = None) -> None:
+               kp: np.ndarray, kd: np.ndarray, excess: np.ndarray | None = None,
+               at_rest: np.ndarray | None = None, deadband: np.ndarray | float = 0.0,
+               fade_time: float = 0.0) -> None:
         """
         Compute the signals of the sample ``q`` taken ``dt`` s after the previous one.
 
         ``excess``: None (plain integration, the baselines' default), or the previous
         step's ``effort_unsaturated - effort`` per joint, N m (nonzero where it was clipped):
         e is then not integrated where ``e * excess > 0`` (conditional anti-windup).
+
+        ``at_rest``: None (no joint at rest: the paper's s), or per joint whether its
+        reference is at rest; those joints are shaped with ``deadband`` (rad, per joint)
+        and ``fade_time`` (s; 0: no memory at all) as the class describes.
         """
         dt1 = self._dt1 if self._dt1 > 0.0 else dt
         np.subtract(q, self._q1, out=self.dq)
@@ -93,13 +121,18 @@ class MeasuredSignals:
         self.ddq_prev *= 2.0 / (dt + dt1)
         np.subtract(q_d, q, out=self.e)
         np.subtract(dq_d, self.dq, out=self.de)
+        rest = self._never if at_rest is None else at_rest
+        es = self._es
+        es[:] = self.e
+        if rest.any() or self._rest.any():
+            self._at_rest(rest, deadband, 0.0 if self._fresh else dt, fade_time)
         if self._fresh:
-            self._e0[:] = self.e
+            self._e0[:] = es
             self._de0[:] = self.de
             self._fresh = False
         else:
             inc = self._inc
-            np.add(self.e, self._e1, out=inc)
+            np.add(es, self._e1, out=inc)
             inc *= 0.5 * dt   # the same operations as 0.5 * dt * (e + e1): bit-identical
             if excess is None:
                 self._e_int += inc
@@ -108,11 +141,34 @@ class MeasuredSignals:
                 np.multiply(excess, self.e, out=self._tmp)
                 np.less_equal(self._tmp, 0.0, out=integrate)
                 np.add(self._e_int, inc, out=self._e_int, where=integrate)
-        self.s[:] = self.de - self._de0 + kd * (self.e - self._e0) + kp * self._e_int
+        self.s[:] = self.de - self._de0 + kd * (es - self._e0) + kp * self._e_int
         self._q2[:] = self._q1
         self._q1[:] = q
         self._dt1 = dt
-        self._e1[:] = self.e
+        self._e1[:] = es
+        self._rest[:] = rest
+
+    def _at_rest(self, rest: np.ndarray, deadband, dt: float, fade_time: float) -> None:
+        """Fade the memory of s, apply the dead zone, re-anchor where the rest begins or ends."""
+        mask = self._mask
+        if dt > 0.0:
+            # At rest the TDE integrates the residual already, and the integral's memory is
+            # what carries a slip past the target: it fades, with the anchors, so that s
+            # (and c(s)) go to zero without a step.
+            fade = math.exp(-dt / fade_time) if fade_time > 0.0 else 0.0
+            np.logical_and(rest, self._rest, out=mask)   # at rest since the last sample
+            for state in (self._e_int, self._e0, self._de0):
+                np.multiply(state, fade, out=state, where=mask)
+        hidden = self._hidden
+        np.abs(self.e, out=self._tmp)
+        np.less_equal(self._tmp, deadband, out=mask)
+        np.multiply(self.e, mask, out=hidden)      # e inside the band, else 0
+        np.subtract(self._es, hidden, out=self._es, where=rest)
+        # s = ... + KD (es - e(0)) keeps its value at this sample: e(0) moves with es.
+        np.greater(rest, self._rest, out=mask)     # entering the rest
+        np.subtract(self._e0, hidden, out=self._e0, where=mask)
+        np.greater(self._rest, rest, out=mask)     # leaving it
+        np.add(self._e0, hidden, out=self._e0, where=mask)
 
 
 class ControllerOutputs:

@@ -113,6 +113,36 @@ tde_fuzzy_controller:
     description: 'TDE laws: conditional integration of e in s while saturated (e is not
       integrated on a joint whose last torque was clipped when that pushes further into
       saturation); false: plain integration.'
+  rest:
+    quiet:
+      type: bool
+      default_value: true
+      description: 'TDE laws, per joint while its reference is at rest (desired velocity and
+        acceleration exactly zero): shape s so that the hold is quiet, the stick-slip limit
+        cycle of the integral sliding action against stiction removed. An error within
+        rest.deadband counts as zero in s, integral(e) and the anchors of s fade with
+        rest.fade_time, and s is re-anchored where the rest begins or ends, so it stays
+        continuous; inside the band the law is TDC. false: the paper''s law at rest too (the
+        experiment harness sets it for reference paper_protocol).'
+    deadband:
+      type: double_array
+      default_value: [9.6e-06, 9.6e-06, 9.6e-06]
+      description: 'Quiet hold: half-width of the dead zone on e at rest, rad, per joint; an
+        error beyond it enters s whole. Default 1.5 counts of the AT2 encoder (6.39e-6 rad):
+        the target lies between two counts, and a measured error within 1.5 counts is a true
+        error of at most 2.'
+      validation:
+        gt_eq<>: [0.0]
+        tde_ros_utils::same_size_as: [joints]
+    fade_time:
+      type: double
+      default_value: 0.01
+      description: 'Quiet hold: time constant of the fading of integral(e) and of the anchors
+        of s at rest, s. A few control periods: s has no step, yet TDE-TSM, whose c(s) is
+        steepest at s = 0, adds little torque while it fades (4 to 15 ms measured quiet;
+        from 20 ms TDE-TSM hunts again).'
+      validation:
+        gt<>: [0.0]
   max_joint_velocity:
     type: double_array
     default_value: [6.0, 6.0, 6.0]

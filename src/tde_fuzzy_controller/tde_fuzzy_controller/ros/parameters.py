@@ -19,6 +19,7 @@ from tde_fuzzy_controller.core.baselines import ComputedTorqueConfig, PidConfig
 from tde_fuzzy_controller.core.config import BASELINES, ControllerConfig
 from tde_fuzzy_controller.core.joint_trajectory import TrajectoryLimits
 from tde_fuzzy_controller.core.laws import LawSetup
+from tde_fuzzy_controller.core.rest import RestConfig
 from tde_fuzzy_controller.core.supervisor import SupervisorConfig
 from tde_fuzzy_controller.core.trajectory import ProfileConfig
 from tde_fuzzy_controller.ros.fis_parameters import FIS_FILE, from_parameters
@@ -132,7 +133,9 @@ def build_settings(values: Mapping[str, Any], previous: Settings | None = None) 
         max_joint_velocity=supervision.max_joint_velocity,
         max_start_age_ns=round(float(values['trajectory.max_start_age']) * 1e9))
     limits.validate()
-    return Settings(setup=LawSetup(config, anti_windup=values['anti_windup']),
+    rest = RestConfig(quiet=values['rest.quiet'], deadband=_floats(values, 'rest.deadband'),
+                      fade_time=float(values['rest.fade_time']))
+    return Settings(setup=LawSetup(config, anti_windup=values['anti_windup'], rest=rest),
                     period=1.0 / rate, initial_effort=values['initial_effort'],
                     baseline=baseline, baseline_config=baseline_config,
                     supervision=supervision, reference=values['reference'],
