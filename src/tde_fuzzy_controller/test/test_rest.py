@@ -14,7 +14,7 @@ import pytest
 
 from tde_fuzzy_controller.core.config import ControllerConfig
 from tde_fuzzy_controller.core.laws import LawSetup, TdeController
-from tde_fuzzy_controller.core.rest import PAPER_REST, QUIET_HOLD, RestConfig
+from tde_fuzzy_controller.core.rest import AT2_DEADBAND, PAPER_REST, RestConfig
 from tde_fuzzy_controller.core.signals import MeasuredSignals
 
 L = 0.002
@@ -172,7 +172,7 @@ def test_while_the_reference_moves_the_law_is_the_papers(law):
     t = np.arange(1, 500) * L
     w = np.array([3.0, 5.0, 7.0])
     runs = []
-    for rest in (QUIET_HOLD, PAPER_REST):
+    for rest in (None, PAPER_REST):
         c = TdeController(LawSetup(ControllerConfig(law=law), rest=rest))
         c.reset(np.zeros(3), np.zeros(3))
         q, out = np.zeros(3), []
@@ -197,9 +197,12 @@ def test_invalid_rest_configurations_are_rejected(rest, match):
         LawSetup(ControllerConfig(), rest=rest)
 
 
-def test_the_papers_rest_needs_no_deadband_per_joint():
+def test_the_default_is_the_quiet_hold_for_any_number_of_joints():
     one = ControllerConfig(joints=('a',), kp=(1.0,), kd=(1.0,), m_bar=(1.0,),
                            effort_limits=(1.0,), k=(1.0,), gamma=(0.4,))
+    assert LawSetup(one).rest == RestConfig(deadband=(AT2_DEADBAND,))
+    assert LawSetup(ControllerConfig()).rest == RestConfig()
+    # The paper's s needs no dead band per joint.
     assert LawSetup(one, rest=PAPER_REST).rest.quiet is False
 
 
@@ -209,7 +212,7 @@ def test_parameters_build_the_rest_shaping():
     from tde_fuzzy_controller.ros.parameters import build_settings, PARAMETERS
     values = {name: spec.default for name, spec in PARAMETERS.items()}
     values.update({name: v[0] for name, v in fis_parameters(FisConfig.paper()).items()})
-    assert build_settings(values).setup.rest == QUIET_HOLD
+    assert build_settings(values).setup.rest == RestConfig()
     values.update({'rest.quiet': False, 'rest.fade_time': 0.004})
     assert build_settings(values).setup.rest == RestConfig(quiet=False, fade_time=0.004)
     for name, value in (('rest.fade_time', 0.0), ('rest.deadband', [1e-5, -1.0, 1e-5]),

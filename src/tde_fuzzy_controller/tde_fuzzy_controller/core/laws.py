@@ -32,7 +32,7 @@ import numpy as np
 
 from tde_fuzzy_controller.core.compensators import Compensator, make_compensator
 from tde_fuzzy_controller.core.config import BASELINES, ControllerConfig
-from tde_fuzzy_controller.core.rest import QUIET_HOLD, RestConfig
+from tde_fuzzy_controller.core.rest import AT2_DEADBAND, RestConfig
 from tde_fuzzy_controller.fuzzy import MamdaniFis
 from tde_fuzzy_controller.core.signals import ControllerOutputs
 
@@ -51,13 +51,16 @@ class LawSetup:
     clipped when that would push further into saturation (see
     :class:`~.signals.MeasuredSignals`); False: plain integration, as the paper writes s.
 
-    ``rest``: the shaping of s while the reference is at rest (:mod:`.rest`; default the
-    quiet hold); ``rest.quiet`` False: the paper's s at rest too.
+    ``rest``: the shaping of s while the reference is at rest (:mod:`.rest`); None: the
+    quiet hold with the default dead band on every joint; ``rest.quiet`` False: the paper's
+    s at rest too.
     """
 
     def __init__(self, config: ControllerConfig, anti_windup: bool = True,
-                 rest: RestConfig = QUIET_HOLD):
+                 rest: RestConfig | None = None):
         config.validate()
+        if rest is None:
+            rest = RestConfig(deadband=(AT2_DEADBAND,) * config.n)
         rest.validate(config.n)
         self.config = config
         self.anti_windup = bool(anti_windup)

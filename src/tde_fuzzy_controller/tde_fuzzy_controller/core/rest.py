@@ -38,7 +38,7 @@ from dataclasses import dataclass
 
 from tde_fuzzy_controller.core.checks import check_number, check_vector
 
-__all__ = ['PAPER_REST', 'QUIET_HOLD', 'RestConfig']
+__all__ = ['AT2_DEADBAND', 'PAPER_REST', 'RestConfig']
 
 #: 1.5 counts of the AT2's encoder (6.39e-6 rad): a measured error within it means a true
 #: error of at most 2 counts.
@@ -73,9 +73,6 @@ class RestConfig:
         if self.quiet:
             check_vector('rest.deadband', self.deadband, n)
 
-
-#: The default: the quiet hold.
-QUIET_HOLD = RestConfig()
 
 #: The paper's s at rest too.
 PAPER_REST = RestConfig(quiet=False)
