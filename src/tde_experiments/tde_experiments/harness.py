@@ -175,6 +175,10 @@ class ClosedLoop:
                           **({'state_timeout': 5.0,
                               _depth_override(_STATE_TOPIC): MONITOR_DEPTH} if lockstep else {}),
                           **(controller_params or {})}
+        # The paper's protocol reproduces the paper's law: no quiet hold where the protocol's
+        # reference is at rest (its start, its turning points, after its end).
+        if ctrl_overrides['reference'] == 'paper_protocol':
+            ctrl_overrides.setdefault('rest.quiet', False)
         self._commands = {
             'sim': _executable('puma_sim_bridge', 'sim') + _ros_args(
                 share_file('puma_sim_bridge', 'config', 'simulator.yaml'), sim_overrides),

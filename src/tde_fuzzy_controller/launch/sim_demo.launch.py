@@ -30,6 +30,8 @@ def generate_launch_description():
     # In lockstep a wall-clock pause of the simulator is no hazard (simulated time stops
     # too), so the controller's watchdog waits longer than the simulator's 1 s re-send.
     state_timeout = PythonExpression(["5.0 if '", mode, "' == 'lockstep' else 0.1"])
+    # The paper's protocol runs the paper's law, as in the experiment harness: no quiet hold.
+    quiet = PythonExpression(["'", reference, "' != 'paper_protocol'"])
     return LaunchDescription([
         DeclareLaunchArgument('law', default_value='tdc', description='Control law.'),
         DeclareLaunchArgument('reference', default_value='paper_protocol',
@@ -43,6 +45,6 @@ def generate_launch_description():
              name='tde_fuzzy_controller', output='screen',
              parameters=[controller_yaml, {'law': law, 'state_timeout': state_timeout,
                                            'ctc.model': CTC_MODEL,
-                                           'reference': reference}],
+                                           'reference': reference, 'rest.quiet': quiet}],
              on_exit=Shutdown()),
     ])

@@ -123,7 +123,7 @@ tde_fuzzy_controller:
         rest.deadband counts as zero in s, integral(e) and the anchors of s fade with
         rest.fade_time, and s is re-anchored where the rest begins or ends, so it stays
         continuous; inside the band the law is TDC. false: the paper''s law at rest too (the
-        experiment harness sets it for reference paper_protocol).'
+        experiment harness and sim_demo.launch.py set it for reference paper_protocol).'
     deadband:
       type: double_array
       default_value: [9.6e-06, 9.6e-06, 9.6e-06]
