@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
   <!-- Exactly what the code imports (test_package_xml.py checks it). -->
   <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>domain_coordinator</exec_depend>
   <exec_depend>puma_sim_bridge</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
@@ -23,6 +24,7 @@
   <exec_depend>tde_fuzzy_controller</exec_depend>
   <exec_depend>tde_msgs</exec_depend>
   <exec_depend>tde_ros_utils</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
