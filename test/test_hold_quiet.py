@@ -9,7 +9,6 @@ its torque must be quiet: the paper's law keeps a stick-slip limit cycle there (
 145 N m/s of torque variation, +-8 N m on waist and shoulder), TDC varies by 0.3-0.6 N m/s.
 """
 
-import numpy as np
 import pytest
 
 from tde_experiments.harness import ClosedLoop
@@ -52,7 +51,7 @@ def test_the_hold_is_quiet(hold, law):
 
 
 def test_the_harness_runs_the_papers_law_for_the_papers_protocol():
-    """make demo reproduces the paper: its runs switch the quiet hold off, the hold's not."""
+    """The experiment (make demo) runs the paper's law: the quiet hold off; a hold run keeps it."""
     def controller_args(**params):
         loop = ClosedLoop('tde_fuzzy', controller_params=params, domain_id=0)
         return loop._commands['controller']
