@@ -19,6 +19,7 @@ from tde_fuzzy_controller.core.baselines import ComputedTorqueConfig, PidConfig
 from tde_fuzzy_controller.core.config import BASELINES, ControllerConfig
 from tde_fuzzy_controller.core.joint_trajectory import TrajectoryLimits
 from tde_fuzzy_controller.core.laws import LawSetup
+from tde_fuzzy_controller.core.rest import RestConfig
 from tde_fuzzy_controller.core.supervisor import SupervisorConfig
 from tde_fuzzy_controller.core.trajectory import ProfileConfig
 from tde_fuzzy_controller.core.trajectory_goal import ToleranceDefaults
@@ -141,7 +142,9 @@ def build_settings(values: Mapping[str, Any], previous: Settings | None = None) 
         stopped_velocity=float(values['constraints.stopped_velocity_tolerance']),
         goal_time_ns=round(float(values['constraints.goal_time']) * 1e9))
     tolerances.validate()
-    return Settings(setup=LawSetup(config, anti_windup=values['anti_windup']),
+    rest = RestConfig(quiet=values['rest.quiet'], deadband=_floats(values, 'rest.deadband'),
+                      fade_time=float(values['rest.fade_time']))
+    return Settings(setup=LawSetup(config, anti_windup=values['anti_windup'], rest=rest),
                     period=1.0 / rate, initial_effort=values['initial_effort'],
                     baseline=baseline, baseline_config=baseline_config,
                     supervision=supervision, reference=values['reference'],
