@@ -40,6 +40,7 @@ class HoldResult:
     law: str
     quiet: bool
     drift: np.ndarray        # encoder counts, max |q_d - q_true|
+    drift_last_5s: np.ndarray   # encoder counts, the same over the hold's last 5 s
     tv_per_s: np.ndarray     # N m/s
     half_range: np.ndarray   # N m
 
@@ -73,5 +74,7 @@ def hold_after_move(law: str, quiet: bool, wall_timeout: float = 400.0) -> HoldR
     seconds = run.t[hold][-1] - run.t[hold][0]
     return HoldResult(law=law, quiet=quiet,
                       drift=np.nanmax(np.abs(run.true_error[hold]), axis=0) / COUNT,
+                      drift_last_5s=np.nanmax(np.abs(run.true_error[run.t >= DURATION - 5.0]),
+                                              axis=0) / COUNT,
                       tv_per_s=np.abs(np.diff(effort, axis=0)).sum(axis=0) / seconds,
                       half_range=(effort.max(axis=0) - effort.min(axis=0)) / 2.0)
