@@ -182,27 +182,31 @@ def test_every_torque_stays_finite_and_within_limits(interface_run):
     assert (np.abs(run.applied_effort) <= LIMITS).all()
 
 
+def _one_goal_run(goal, events=(), relay=None):
+    """A 3 s run with ``goal`` sent at 0.2 s (its record: ``script.goals['goal']``)."""
+    script = Script()
+
+    def send(loop):
+        script.connect(loop)
+        script.goals['goal'] = script.commander.send(goal)
+
+    run = run_closed_loop(LAW, 3.0, controller_params=HOLD, relay_params=relay,
+                          wall_timeout=300.0, events=[(0.2, send), *events])
+    return run, script.goals['goal']
+
+
 @pytest.fixture(scope='module')
 def disturbed_run():
     """A goal with a 2e-4 rad path tolerance; a 20 N m pulse from the relay at 1.5 s."""
-    script = Script()
-
-    def goal(loop):
-        script.connect(loop)
-        script.goals['disturbed'] = script.commander.send(goal_message(
-            trajectory_message(JOINTS, [([0.3, 0.3, 0.2], 3.0)]),
-            path=tolerances(waist=2e-4, shoulder=2e-4, elbow=2e-4)))
-
-    relay = {'disturbance_start': 1.5, 'disturbance_duration': 0.1,
-             'disturbance_torque': [20.0, 20.0, 10.0]}
-    run = run_closed_loop(LAW, 3.0, controller_params=HOLD, relay_params=relay,
-                          wall_timeout=300.0, events=[(0.2, goal)])
-    return run, script
+    return _one_goal_run(
+        goal_message(trajectory_message(JOINTS, [([0.3, 0.3, 0.2], 3.0)]),
+                     path=tolerances(waist=2e-4, shoulder=2e-4, elbow=2e-4)),
+        relay={'disturbance_start': 1.5, 'disturbance_duration': 0.1,
+               'disturbance_torque': [20.0, 20.0, 10.0]})
 
 
 def test_a_disturbance_aborts_a_goal_on_its_path_tolerance_and_the_arm_holds(disturbed_run):
-    run, script = disturbed_run
-    record = script.goals['disturbed']
+    run, record = disturbed_run
     assert (record.status, record.error_code) == (ABORTED, PATH_TOLERANCE_VIOLATED)
     assert 'outside its path tolerance 0.0002 rad' in record.error_string
     # From the abort on the reference holds one position (the one measured then).
@@ -218,21 +222,12 @@ def test_a_disturbance_aborts_a_goal_on_its_path_tolerance_and_the_arm_holds(dis
 def reset_run():
     """A goal running when the simulator resets the arm (the supervision's path)."""
     from tde_experiments.faults.scenarios import reset_simulation
-    script = Script()
-
-    def goal(loop):
-        script.connect(loop)
-        script.goals['reset'] = script.commander.send(goal_message(
-            trajectory_message(JOINTS, [([0.4, 0.3, 0.2], 2.0)])))
-
-    run = run_closed_loop(LAW, 3.0, controller_params=HOLD, wall_timeout=300.0,
-                          events=[(0.2, goal), (1.0, reset_simulation)])
-    return run, script
+    return _one_goal_run(goal_message(trajectory_message(JOINTS, [([0.4, 0.3, 0.2], 2.0)])),
+                         events=[(1.0, reset_simulation)])
 
 
 def test_the_supervision_aborts_a_goal_and_keeps_the_torques_safe(reset_run):
-    run, script = reset_run
-    record = script.goals['reset']
+    run, record = reset_run
     assert (record.status, record.error_code) == (ABORTED, INVALID_GOAL)
     assert record.error_string.startswith('stopped by the input supervision: FAULT')
     assert run.fault_stamps.size > 0 and run.hold_stamps.size > 0
