@@ -366,11 +366,10 @@ def graph(tmp_path_factory):
         package, exe, args = _console_script(ctl.argv)
         g.start(ctl, [str(_executable(package, exe))] + _arguments(args, tmp),
                 '/tde_fuzzy_controller')
-        # Against the lockstep simulator, as sim_demo.launch.py and the harness do: the
+        # The README's command sets state_timeout 5 s against the lockstep simulator: the
         # real-robot watchdog of 0.1 s of wall time would take this VM's stalls (up to 0.15 s
         # measured) for outages and FAULT mid-motion (the goal of `ros2 action send_goal`).
-        ok, reason = g.set_parameter('/tde_fuzzy_controller', 'state_timeout', '5.0')
-        assert ok, reason
+        assert g.parameters('/tde_fuzzy_controller', ['state_timeout'])['state_timeout'] >= 5.0
         yield g
     finally:
         complaints = g.close()
