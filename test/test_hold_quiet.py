@@ -38,10 +38,10 @@ def test_the_hold_stays_within_two_counts(hold, law):
 
 def test_tde_ivf_holds_within_two_counts_once_pulled_in(hold):
     """
-    TDE-IVF meets the bound only from 6.8 s on (README, the quiet hold; issue 11 open on it).
+    TDE-IVF meets the bound only seconds into the hold (README, the quiet hold; issue 11).
 
-    Its elbow sticks 3.4 counts off in the last 0.1 s of the move, where the reference still
-    moves, and its linear compensator breaks it loose only at 6.8 s; checked here is what
+    Its elbow sticks 3.4-4.4 counts off in the last 0.1 s of the move, where the reference
+    still moves, and its linear compensator breaks it loose only 2.5-3.3 s later; checked is what
     holds: the last 5 s of the hold, and the other joints throughout.
     """
     r = hold('tde_ivf')

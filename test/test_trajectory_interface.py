@@ -164,16 +164,22 @@ def test_a_new_goal_preempts_and_a_cancel_holds(interface_run):
 
 
 def test_replacing_a_motion_midway_is_bumpless(interface_run):
-    """At 6.6 s a second goal replaces the first mid-motion: no torque step beyond the rest."""
+    """At 6.6 s a second goal replaces the first mid-motion: no step beyond the ordinary."""
     run, _ = interface_run
-    steps = np.abs(np.diff(run.effort, axis=0))          # |tau_k+1 - tau_k| per joint
-    t = run.t[1:]
-    window = (t >= 6.6 - 0.01) & (t <= 6.6 + 0.05)          # the replacement and its wake
-    moving = (t >= 6.05) & (t <= 7.2) & ~window              # the same motion, elsewhere
-    replacement, ordinary = steps[window].max(axis=0), steps[moving].max(axis=0)
-    print(f'\nreplacement: largest torque step {np.round(replacement, 3)} N m, elsewhere in '
-          f'the motion {np.round(ordinary, 3)} N m')
+    k = int(np.searchsorted(run.t, 6.6))          # the first step of the new motion
+    steps = np.abs(np.diff(run.effort, axis=0))    # steps[i]: from step i to step i + 1
+    at = slice(k - 1, k + 1)                       # into the replacement and out of it
+    moving = np.zeros(len(steps), dtype=bool)
+    moving[np.searchsorted(run.t, 1.5):np.searchsorted(run.t, 7.2)] = True
+    moving[at] = False
+    replacement, ordinary = steps[at].max(axis=0), steps[moving].max(axis=0)
+    print(f'\nreplacement: torque step {np.round(replacement, 3)} N m, largest ordinary '
+          f'step {np.round(ordinary, 3)} N m')
     assert np.all(replacement <= ordinary), (replacement, ordinary)
+    # The reference itself: its second difference (the desired acceleration) does not jump.
+    second = np.abs(np.diff(run.position_desired, 2, axis=0))
+    assert np.all(second[k - 2:k + 1].max(axis=0) <=
+                  second[np.searchsorted(run.t, 6.0):np.searchsorted(run.t, 7.2)].max(axis=0))
 
 
 def test_every_torque_stays_finite_and_within_limits(interface_run):

@@ -229,3 +229,16 @@ def test_a_past_start_starts_now_and_leaves_out_the_points_already_past():
     with pytest.raises(TrajectoryError, match='ended 0.300 s ago') as info:
         _plan(points, start=5 * NS - 13 * NS // 10, limits=patient)
     assert info.value.code == ErrorCode.OLD_HEADER_TIMESTAMP
+
+
+def test_a_long_positions_only_trajectory_is_c2_through_every_point():
+    """500 points (the O(m) moment sweep): each point met, acceleration continuous there."""
+    rng = np.random.default_rng(3)
+    times = np.cumsum(rng.integers(NS // 10, NS // 4, 500))
+    targets = np.cumsum(rng.uniform(-0.03, 0.03, (500, 3)), axis=0)   # a slow random walk
+    traj = _plan([TrajectoryPoint(list(x), int(t)) for x, t in zip(targets, times)], now=0)
+    for i in (0, 137, 498):
+        before, after = _sample(traj, int(times[i]) - 1), _sample(traj, int(times[i]))
+        np.testing.assert_allclose(after[0], targets[i], atol=1e-12)
+        np.testing.assert_allclose(before[2], after[2], atol=1e-5)   # 1 ns apart
+    np.testing.assert_allclose(_sample(traj, int(times[-1]))[0], targets[-1], atol=1e-12)

@@ -133,8 +133,12 @@ class TrajectoryLimits:
                              'integer >= 0')
 
 
-def _quintic_coefficients(h: float, p0, v0, a0, p1, v1, a1) -> np.ndarray:
-    """Return (6, n) coefficients c_k of p(tau) = sum c_k tau^k, tau in [0, h] s."""
+def _quintic_coefficients(h, p0, v0, a0, p1, v1, a1) -> np.ndarray:
+    """
+    Return (6, m, n) coefficients c_k of p(tau) = sum c_k tau^k, tau in [0, h] s.
+
+    Every segment at once: ``h`` is (m, 1) s, the end states (m, n).
+    """
     c0, c1, c2 = p0, v0, 0.5 * a0
     d = p1 - (c0 + c1 * h + c2 * h * h)
     dv = v1 - (c1 + 2.0 * c2 * h)
@@ -146,8 +150,8 @@ def _quintic_coefficients(h: float, p0, v0, a0, p1, v1, a1) -> np.ndarray:
     return np.array([c0, c1, c2, c3, c4, c5])
 
 
-def _cubic_coefficients(h: float, p0, v0, p1, v1) -> np.ndarray:
-    """Return the cubic Hermite segment as (6, n) quintic coefficients (c4 = c5 = 0)."""
+def _cubic_coefficients(h, p0, v0, p1, v1) -> np.ndarray:
+    """Return cubic Hermite segments as (6, m, n) quintic coefficients (c4 = c5 = 0)."""
     d = p1 - p0 - v0 * h
     dv = v1 - v0
     c2 = (3.0 * d - dv * h) / (h * h)
@@ -168,21 +172,40 @@ def _spline_knots(times: np.ndarray, positions: np.ndarray, v_start: np.ndarray
     h = np.diff(times)
     m = len(h)
     slopes = np.diff(positions, axis=0) / h[:, None]
-    # Moments M_i (accelerations): rows for the clamped ends and the interior continuity.
-    a = np.zeros((m + 1, m + 1))
-    rhs = np.zeros((m + 1, positions.shape[1]))
-    a[0, 0], a[0, 1] = 2.0 * h[0], h[0]
+    # Moments M_i (accelerations), rows: the clamped start, interior continuity, the clamped
+    # end. Diagonally dominant, so the O(m) sweep without pivoting is stable (a dense solve
+    # was O(m^3): 78 ms for 1000 points, on the control thread).
+    lower = np.concatenate(([0.0], h))                    # lower[i]: row i's left neighbour
+    diag = np.empty(m + 1)
+    diag[0], diag[m] = 2.0 * h[0], 2.0 * h[m - 1]
+    diag[1:m] = 2.0 * (h[:-1] + h[1:])
+    upper = np.concatenate((h, [0.0]))                    # upper[i]: row i's right neighbour
+    rhs = np.empty((m + 1, positions.shape[1]))
     rhs[0] = 6.0 * (slopes[0] - v_start)
-    for i in range(1, m):
-        a[i, i - 1], a[i, i], a[i, i + 1] = h[i - 1], 2.0 * (h[i - 1] + h[i]), h[i]
-        rhs[i] = 6.0 * (slopes[i] - slopes[i - 1])
-    a[m, m - 1], a[m, m] = h[m - 1], 2.0 * h[m - 1]
+    rhs[1:m] = 6.0 * (slopes[1:] - slopes[:-1])
     rhs[m] = 6.0 * (0.0 - slopes[m - 1])
-    moments = np.linalg.solve(a, rhs)
+    moments = _tridiagonal(lower, diag, upper, rhs)
     vel = np.empty_like(positions)
     vel[:-1] = slopes - h[:, None] * (2.0 * moments[:-1] + moments[1:]) / 6.0
     vel[-1] = slopes[-1] + h[-1] * (moments[-2] + 2.0 * moments[-1]) / 6.0
     return vel, moments
+
+
+def _tridiagonal(lower: np.ndarray, diag: np.ndarray, upper: np.ndarray,
+                 rhs: np.ndarray) -> np.ndarray:
+    """Solve the tridiagonal system (Thomas' sweep) for every column of ``rhs``."""
+    n = len(diag)
+    c = np.empty(n)
+    d = np.empty_like(rhs)
+    c[0] = upper[0] / diag[0]
+    d[0] = rhs[0] / diag[0]
+    for i in range(1, n):
+        w = diag[i] - lower[i] * c[i - 1]
+        c[i] = upper[i] / w
+        d[i] = (rhs[i] - lower[i] * d[i - 1]) / w
+    for i in range(n - 2, -1, -1):
+        d[i] -= c[i] * d[i + 1]
+    return d
 
 
 def _velocity(c: np.ndarray, tau):
@@ -405,15 +428,12 @@ def plan(joint_names: Sequence[str], points: Sequence[TrajectoryPoint], start_ns
         a[1:, cols] = accelerations
     # The joints the trajectory does not name come to rest where they are commanded now
     # (their rows of p hold q_d; v and a are zero after the start state).
-    segments = []
-    for k in range(len(times) - 1):
-        h = seconds[k + 1] - seconds[k]
-        if has_v[0] and not has_a[0]:
-            segments.append(_cubic_coefficients(h, p[k], v[k], p[k + 1], v[k + 1]))
-        else:
-            segments.append(_quintic_coefficients(h, p[k], v[k], a[k], p[k + 1], v[k + 1],
-                                                  a[k + 1]))
-    coefficients = np.array(segments)
+    h = np.diff(seconds)[:, None]   # every segment at once: the same arithmetic per element
+    if has_v[0] and not has_a[0]:
+        coefficients = _cubic_coefficients(h, p[:-1], v[:-1], p[1:], v[1:])
+    else:
+        coefficients = _quintic_coefficients(h, p[:-1], v[:-1], a[:-1], p[1:], v[1:], a[1:])
+    coefficients = np.ascontiguousarray(np.moveaxis(coefficients, 0, 1))   # (m, 6, n)
     _check_speed(coefficients, np.diff(seconds), cols, names, vmax)
     return JointTrajectory(origin, times, coefficients, p[-1].copy(), before)
 
@@ -424,11 +444,12 @@ _SPEED_GRID = np.linspace(0.0, 1.0, 65)
 def _check_speed(coefficients: np.ndarray, durations: np.ndarray, cols: np.ndarray,
                  names: Sequence[str], vmax: np.ndarray) -> None:
     """Refuse a trajectory whose interpolated velocity exceeds the bound somewhere."""
-    for k, (c, h) in enumerate(zip(coefficients, durations)):
-        dq = _velocity(c[:, cols], (_SPEED_GRID * h)[:, None])
-        fast = np.abs(dq) > vmax
-        if fast.any():
-            i, j = np.argwhere(fast)[0]
-            raise TrajectoryError(
-                f'{names[j]}: the interpolation needs {dq[i, j]:.6g} rad/s in segment {k}, '
-                f'beyond max_joint_velocity {vmax[j]:.6g} (give the points more time)')
+    c = np.moveaxis(coefficients[:, :, cols], 1, 0)[:, :, None, :]   # (6, m, 1, k)
+    tau = (durations[:, None] * _SPEED_GRID)[:, :, None]              # (m, grid, 1)
+    dq = _velocity(c, tau)                                            # (m, grid, k)
+    fast = np.abs(dq) > vmax
+    if fast.any():
+        k, i, j = np.argwhere(fast)[0]
+        raise TrajectoryError(
+            f'{names[j]}: the interpolation needs {dq[k, i, j]:.6g} rad/s in segment {k}, '
+            f'beyond max_joint_velocity {vmax[j]:.6g} (give the points more time)')
