@@ -17,48 +17,27 @@ per fade time).
 import sys
 
 import numpy as np
-from puma_sim_bridge.model import PumaModel, RobotParams
-from tde_fuzzy_controller.core.config import ControllerConfig
-from tde_fuzzy_controller.core.joint_trajectory import (JointTrajectory, NS, plan,
-                                                        TrajectoryLimits, TrajectoryPoint)
-from tde_fuzzy_controller.core.laws import LawSetup, TdeController
+from tde_experiments.in_process import Command, PERIOD_NS, run_in_process
+from tde_fuzzy_controller.core.joint_trajectory import NS, TrajectoryPoint
 from tde_fuzzy_controller.core.rest import RestConfig
 
 COUNT = 6.391586616190171e-06   # rad
-PERIOD_NS = 2_000_000
 MOVE_NS = 3 * NS
 # (goal rad, payload kg): the benchmark's move, then four others across the workspace.
 CASES = [((0.5, 0.8, -0.2), 3.0), ((0.274, -0.041, -0.918), 3.0),
          ((-0.967, 0.883, 0.826), 0.0), ((0.213, 0.74, 0.087), 3.0),
          ((0.87, 0.887, -0.995), 1.5)]
 LAWS = ('tde_ivf', 'tde_tsm', 'tde_fuzzy')
-JOINTS = ('waist', 'shoulder', 'elbow')
 
 
 def hold(law: str, rest: RestConfig, goal, payload: float) -> tuple[float, float]:
     """Return (max torque TV/s, max drift in counts) of one hold, over the joints."""
-    core = TdeController(LawSetup(ControllerConfig(law=law), rest=rest))
-    limits = TrajectoryLimits(JOINTS, (-3.0,) * 3, (3.0,) * 3, (6.0,) * 3)
-    q_d, dq_d, ddq_d = np.zeros(3), np.zeros(3), np.zeros(3)
-    taus, errors = [], []
-    with PumaModel(RobotParams(payload_mass=payload)) as model:
-        model.reset()
-        core.reset(model.measured_position(), model.bias_torque())
-        reference = JointTrajectory.hold(0, model.measured_position())
-        for k in range(int(14.5 / 0.002) + 1):
-            now = k * PERIOD_NS
-            if k == 100:   # at 0.2 s: the move, starting at 0.5 s
-                reference = plan(JOINTS, [TrajectoryPoint(goal, MOVE_NS)], NS // 2, now,
-                                 q_d, dq_d, ddq_d, limits)
-            reference.sample(now, q_d, dq_d, ddq_d)
-            tau = core.step(model.measured_position(), 0.002, q_d, dq_d, ddq_d)
-            if now >= NS // 2 + MOVE_NS + NS // 2:   # the hold from 0.5 s after the move
-                taus.append(tau.copy())
-                errors.append(np.abs(q_d - model.true_position()) / COUNT)
-            model.advance(tau, 4)
-    taus = np.array(taus)
-    tv = np.abs(np.diff(taus, axis=0)).sum(axis=0) / (0.002 * (len(taus) - 1))
-    return float(tv.max()), float(np.max(errors))
+    run = run_in_process(law, 14.5, [Command(100 * PERIOD_NS, [TrajectoryPoint(goal, MOVE_NS)],
+                                             NS // 2)],
+                         payload=payload, rest=rest, record_from=(NS + MOVE_NS) / NS)
+    tv = np.abs(np.diff(run.effort, axis=0)).sum(axis=0) / (0.002 * (len(run.effort) - 1))
+    drift = np.abs(run.position_desired - run.position_true) / COUNT
+    return float(tv.max()), float(drift.max())
 
 
 def main() -> None:
