@@ -19,6 +19,7 @@ import time
 from typing import Callable, Mapping, Optional, Sequence
 
 import numpy as np
+from tde_ros_utils.time_msgs import nanoseconds
 
 from tde_experiments.arm_model import FACTORY as ARM_MODEL_FACTORY
 
@@ -380,8 +381,7 @@ class _Monitor:
     def on_state(self, msg) -> None:
         """Record a ControllerState: its stamp, FAULT/HOLDING stamps, RUNNING rows."""
         from tde_msgs.msg import ControllerState
-        stamp = msg.header.stamp
-        ns = self.last_state_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+        ns = self.last_state_ns = nanoseconds(msg.header.stamp)
         if msg.status in (ControllerState.STATUS_FAULT, ControllerState.STATUS_HOLDING):
             (self.faults if msg.status == ControllerState.STATUS_FAULT else self.holds).append(
                 ns * 1e-9)
@@ -407,7 +407,7 @@ class _Monitor:
 
     def on_truth(self, msg) -> None:
         """Record a GroundTruth by its stamp."""
-        ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        ns = nanoseconds(msg.header.stamp)
         self.truth[ns] = (tuple(msg.position), msg.stability_measure, tuple(msg.applied_effort))
 
     def on_paused(self, msg) -> None:

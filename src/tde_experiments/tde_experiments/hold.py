@@ -17,11 +17,11 @@ Used by ``benchmarks/hold_after_move.py`` and the system test ``test/test_hold_q
 from __future__ import annotations
 
 from dataclasses import dataclass
-import time
 
 import numpy as np
 
 from tde_experiments.harness import ClosedLoop, run_closed_loop
+from tde_experiments.trajectory_commands import Commander, trajectory_message
 
 __all__ = ['COUNT', 'GOAL', 'HoldResult', 'hold_after_move']
 
@@ -47,19 +47,8 @@ class HoldResult:
 
 def _send_move(loop: ClosedLoop) -> None:
     """Publish the move (an event of the harness: the simulator waits meanwhile)."""
-    from builtin_interfaces.msg import Duration
-    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
-    pub = loop.node.create_publisher(JointTrajectory, '/tde_fuzzy_controller/joint_trajectory',
-                                     10)
-    end = time.monotonic() + 5.0
-    while pub.get_subscription_count() == 0 and time.monotonic() < end:
-        loop.spin_once(0.05)
-    msg = JointTrajectory()
-    msg.header.stamp.sec, msg.header.stamp.nanosec = 0, int(MOVE_START * 1e9)
-    msg.joint_names = ['waist', 'shoulder', 'elbow']
-    msg.points = [JointTrajectoryPoint(positions=list(GOAL),
-                                       time_from_start=Duration(sec=MOVE_TIME))]
-    pub.publish(msg)
+    Commander(loop).publish(trajectory_message(['waist', 'shoulder', 'elbow'],
+                                               [(GOAL, MOVE_TIME)], start=MOVE_START))
 
 
 def hold_after_move(law: str, quiet: bool, wall_timeout: float = 400.0) -> HoldResult:

@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 import time
 from typing import Sequence
 
+from tde_ros_utils.time_msgs import sec_nanosec
+
 __all__ = ['Commander', 'GoalRecord', 'goal_message', 'tolerances', 'trajectory_message']
 
 CONTROLLER = '/tde_fuzzy_controller'
@@ -22,7 +24,7 @@ CONTROLLER = '/tde_fuzzy_controller'
 
 def _duration(seconds: float):
     from builtin_interfaces.msg import Duration
-    sec, nanosec = divmod(round(seconds * 1e9), 10**9)
+    sec, nanosec = sec_nanosec(seconds)
     return Duration(sec=sec, nanosec=nanosec)
 
 
@@ -35,8 +37,7 @@ def trajectory_message(joints: Sequence[str], points: Sequence[tuple[Sequence[fl
     """
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
     msg = JointTrajectory()
-    sec, nanosec = divmod(round(start * 1e9), 10**9)
-    msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+    msg.header.stamp.sec, msg.header.stamp.nanosec = sec_nanosec(start)
     msg.joint_names = list(joints)
     msg.points = [JointTrajectoryPoint(positions=[float(x) for x in positions],
                                        time_from_start=_duration(t)) for positions, t in points]

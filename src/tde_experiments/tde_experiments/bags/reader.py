@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Optional
 
 import numpy as np
+from tde_ros_utils.time_msgs import nanoseconds
 
 from tde_experiments.bags.recorder import IDL_SEPARATOR, RUN_CONFIG_KEY
 
@@ -199,7 +200,7 @@ def _run_config(path: Path, custom: dict, warnings: list) -> Optional[dict]:
 
 
 def _stamp_ns(header) -> int:
-    return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
+    return nanoseconds(header.stamp)
 
 
 def _pick_state_connection(connections, state_topic: Optional[str]):

@@ -46,6 +46,7 @@ import sys
 
 from tde_ros_utils.ros_parameters import declare_parameters
 from tde_ros_utils.spin import run_node
+from tde_ros_utils.time_msgs import nanoseconds
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -113,8 +114,7 @@ class FaultRelayNode(Node):
     # -- relay -------------------------------------------------------------------------------
 
     def _on_state(self, msg: JointState) -> None:
-        stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        self._publish(self.faults.on_state(stamp_ns, msg.position, msg))
+        self._publish(self.faults.on_state(nanoseconds(msg.header.stamp), msg.position, msg))
 
     def _on_command(self, msg: Float64MultiArray) -> None:
         faults = self.faults

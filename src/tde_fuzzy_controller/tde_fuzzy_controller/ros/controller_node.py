@@ -60,6 +60,7 @@ import time
 import numpy as np
 from tde_ros_utils.ros_parameters import declare_parameters
 from tde_ros_utils.spin import make_executor, run_node
+from tde_ros_utils.time_msgs import nanoseconds as _ns
 import rclpy
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.executors import ExternalShutdownException
@@ -87,11 +88,6 @@ __all__ = ['TdeFuzzyControllerNode', 'main']
 
 #: s of wall time: a repeated stamp is answered again only this long after our last answer.
 REPEAT_GUARD = 0.2
-
-
-def _ns(time_msg) -> int:
-    """Return a builtin_interfaces Time or Duration as integer nanoseconds."""
-    return time_msg.sec * NS + time_msg.nanosec
 
 
 class TdeFuzzyControllerNode(Node):

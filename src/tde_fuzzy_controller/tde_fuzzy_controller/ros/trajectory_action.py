@@ -32,6 +32,7 @@ from typing import Any, Callable
 import numpy as np
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.task import Future
+from tde_ros_utils.time_msgs import nanoseconds
 from trajectory_msgs.msg import JointTrajectoryPoint
 
 from tde_fuzzy_controller.core.joint_trajectory import ErrorCode, TrajectoryError
@@ -168,9 +169,9 @@ class TrajectoryActionServer:
         if not request.trajectory.points:
             raise TrajectoryError('empty trajectory: a goal needs points (an empty '
                                   'trajectory on ~/joint_trajectory stops and holds)')
-        t = request.goal_time_tolerance
         return resolve_tolerances(defaults, _specs(request.path_tolerance),
-                                  _specs(request.goal_tolerance), t.sec * 10**9 + t.nanosec)
+                                  _specs(request.goal_tolerance),
+                                  nanoseconds(request.goal_time_tolerance))
 
     def _result(self, outcome: GoalOutcome):
         result = self._action.Result()
