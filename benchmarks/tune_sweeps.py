@@ -17,9 +17,14 @@ only divergence stops a trial; the tables say where torques saturated):
 - The M-bar window: M-bar = scale x the paper's, scale 0.25 to 4, for TDC, TDE-TSM and
   TDE-Fuzzy (the paper's K): max error, TV, ||I - M^-1 Mbar|| and saturation per scale.
 
-Run with ``tools/ws_env.sh python benchmarks/tune_sweeps.py [--workers N]`` after a build
-(about 2.5 min of one core per 100 trials); the trials go to results/tune-sweeps/NAME/ (a
-second run resumes them: only new trials run), the figures to docs/.
+``--robot kuka_iiwa`` (or ``panda``) runs the K sweeps and the M-bar window on that preset
+(K and M-bar as scales of its controller YAML's): docs/tune_k_sweep_<robot>.png and its
+tables.
+
+Run with ``tools/ws_env.sh python benchmarks/tune_sweeps.py [--workers N] [--robot NAME]``
+after a build (on the AT2 about 2.5 min of one core per 100 trials, on the iiwa about 6 times
+that); the trials go to results/tune-sweeps/[ROBOT/]NAME/ (a second run resumes them: only
+new trials run), the figures to docs/.
 """
 
 from __future__ import annotations
@@ -37,7 +42,6 @@ from tde_experiments.tuning.cli import main as tune
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 OUT = os.path.join(ROOT, 'results', 'tune-sweeps')
 DOCS = os.path.join(ROOT, 'docs')
-JOINTS = ('waist', 'shoulder', 'elbow')
 #: Slope of the paper's FIS at s = 0 (fuzzy(x) ~ 17.5 x near zero).
 FIS_SLOPE = 17.5
 K_SCALES = [2.0 ** (i / 2) for i in range(-4, 7)]        # 0.25 ... 8
@@ -50,8 +54,8 @@ def _values(name: str, values) -> list[str]:
     return ['--values', f'{name}=' + ','.join(repr(float(v)) for v in values)]
 
 
-def sweeps() -> dict[str, list[str]]:
-    """Return ``{name: tune arguments}`` of every sweep."""
+def sweeps(robot: str = 'at2') -> dict[str, list[str]]:
+    """Return ``{name: tune arguments}`` of every sweep (on a preset: the K and M-bar ones)."""
     out = {
         'k_tde_fuzzy': ['--law', 'tde_fuzzy'] + _values('k_scale', K_SCALES),
         'k_tde_tsm': ['--law', 'tde_tsm'] + _values('k_scale', K_SCALES),
@@ -64,12 +68,14 @@ def sweeps() -> dict[str, list[str]]:
     }
     for law in ('tdc', 'tde_tsm', 'tde_fuzzy'):
         out[f'mbar_{law}'] = ['--law', law] + _values('m_bar_scale', M_SCALES)
+    if robot != 'at2':   # the input-scale study is the AT2's
+        out = {k: v + ['--robot', robot] for k, v in out.items() if not k.startswith('scale_')}
     return out
 
 
-def run(name: str, args: list[str], workers: int) -> list[dict]:
+def run(name: str, args: list[str], workers: int, robot: str = 'at2') -> list[dict]:
     """Run (or resume) one sweep; return its rows, typed, ordered by trial."""
-    out = os.path.join(OUT, name)
+    out = os.path.join(OUT, name) if robot == 'at2' else os.path.join(OUT, robot, name)
     argv = args + ['--search', 'grid', '--allow-saturation', '--workers', str(workers),
                    '--out', out]
     if os.path.exists(os.path.join(out, 'trials.csv')):
@@ -118,7 +124,7 @@ def _save(fig, ax, name: str, title: str, legend_size: int) -> str:
     return path
 
 
-def plot_k_sweep(results: dict) -> str:
+def plot_k_sweep(results: dict, robot: str = 'at2') -> str:
     """Draw the K sweeps; return the figure's path."""
     fig, ax = _figure()
     curves = (('k_tde_fuzzy', 'TDE-Fuzzy', 'C0', 1.0),
@@ -145,11 +151,18 @@ def plot_k_sweep(results: dict) -> str:
         unstable = len(results[name]) - len(rows)
         if unstable:
             ax.plot([], [], ' ', label=f'  ({unstable} unstable K not drawn)')
-    ax.plot([], [], '*', ms=12, color='0.5', mec='k', label="the paper's K = diag(10, 15, 20)")
     ax.plot([], [], 'x', color='k', ms=7, label='torque saturated in some steps')
-    return _save(fig, ax, 'tune_k_sweep.png',
-                 'K sweeps, AT2 default scenario (3 kg, friction on, the paper\'s protocol)\n'
-                 'K = scale x diag(10, 15, 20), scale 0.25 to 8 (numbers: the scale)', 8)
+    if robot == 'at2':
+        ax.plot([], [], '*', ms=12, color='0.5', mec='k',
+                label="the paper's K = diag(10, 15, 20)")
+        return _save(fig, ax, 'tune_k_sweep.png',
+                     'K sweeps, AT2 default scenario (3 kg, friction on, the paper\'s protocol)'
+                     '\nK = scale x diag(10, 15, 20), scale 0.25 to 8 (numbers: the scale)', 8)
+    ax.plot([], [], '*', ms=12, color='0.5', mec='k',
+            label="the preset's K (the paper's, base to wrist)")
+    return _save(fig, ax, f'tune_k_sweep_{robot}.png',
+                 f'K sweeps, {robot} preset (3 kg, friction on, the paper\'s protocol on every '
+                 'joint)\nK = scale x the preset\'s, scale 0.25 to 8 (numbers: the scale)', 8)
 
 
 def plot_scale(results: dict) -> str:
@@ -171,10 +184,6 @@ def plot_scale(results: dict) -> str:
     return _save(fig, ax, 'tune_fuzzy_scale.png',
                  'The FIS against a linear compensator of its slope at s = 0\n'
                  f'K scale {", ".join(f"{k:g}" for k in SCALE_K)} along each curve', 7)
-
-
-def _joints(r: dict, metric: str, fmt: str) -> str:
-    return ' / '.join(format(r[f'{metric}.{j}'], fmt) for j in JOINTS)
 
 
 def k_table(results: dict) -> str:
@@ -244,11 +253,13 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--workers', type=int, default=os.cpu_count() or 1)
     parser.add_argument('--only', default='', help='comma-separated sweep names')
+    parser.add_argument('--robot', default='at2', help='robot preset (at2, kuka_iiwa, panda)')
     args = parser.parse_args(argv)
-    names = [n for n in args.only.split(',') if n] or list(sweeps())
-    results = {name: run(name, sweeps()[name], args.workers) for name in names}
+    table = sweeps(args.robot)
+    names = [n for n in args.only.split(',') if n] or list(table)
+    results = {name: run(name, table[name], args.workers, args.robot) for name in names}
     if all(n in results for n in ('k_tde_fuzzy', 'k_tde_tsm', 'k_tde_ivf_slope')):
-        print(f'\nwritten: {plot_k_sweep(results)}\n')
+        print(f'\nwritten: {plot_k_sweep(results, args.robot)}\n')
         print(k_table(results))
     if all(n in results for n in ('scale_tde_fuzzy', 'scale_tde_ivf_slope',
                                   'k_tde_ivf_slope')):

@@ -67,8 +67,7 @@ from tde_msgs.msg import GroundTruth, RealtimeTiming
 from tde_msgs.srv import ResetSimulation
 
 from puma_sim_bridge.model import RobotParams
-from puma_sim_bridge.robots import (load_robot, robot_defaults, ROBOT_PARAMETERS,
-                                    SIMULATION_FIELDS)
+from puma_sim_bridge.robots import robot_defaults, robot_from_parameters, ROBOT_PARAMETERS
 from puma_sim_bridge.stepper import Do, Pacer, Refused, Stepper, TimingWindow
 from tde_ros_utils.parameter_schema import load_schema
 from tde_ros_utils.ros_parameters import declare_parameters, descriptor
@@ -109,13 +108,9 @@ class PumaSimNode(Node):
         # per-joint stribeck_velocity (a list, which the schema's double does not describe).
         _SCHEMA.validate({k: v for k, v in given.items() if not (
             k == 'stribeck_velocity' and isinstance(v, (list, tuple)))}, strict=False)
-        # The actuator's options are no robot's defaults: the node's values (all off unless
-        # set) go to RobotParams with the robot's.
-        given.update({k: p[k] for k in RobotParams.ACTUATOR_FIELDS})
-        # So are the physics step, gravity and the friction switch (the friction_off
-        # scenario): the simulator's settings, not a robot's.
-        given.update({k: p[k] for k in SIMULATION_FIELDS})
-        robot = load_robot(p['robot'], given)
+        # The actuator's options (all off unless set), the physics step, gravity and the
+        # friction switch are the simulator's settings, not a robot's: taken as they are.
+        robot = robot_from_parameters(p)
         params = robot.params()
         self.robot = robot
         self.executor_kind = p['executor']

@@ -65,7 +65,7 @@ import yaml
 from puma_sim_bridge.model import PumaModel, RobotParams
 
 __all__ = ['PRESETS', 'ROBOT_PARAMETERS', 'Robot', 'RobotError', 'SIMULATION_FIELDS', 'load_robot',
-           'preset_path', 'robot_defaults']
+           'preset_path', 'robot_defaults', 'robot_from_parameters']
 
 PRESETS: tuple[str, ...] = ('at2', 'kuka_iiwa', 'panda')
 """The preset names, each a robot YAML in ``puma_sim_bridge/robots``."""
@@ -197,6 +197,22 @@ def robot_defaults(robot: str = 'at2') -> dict[str, Any]:
     if isinstance(payload, dict) and 'mass' in payload:
         values.setdefault('payload_mass', payload['mass'])
     return {k: v for k, v in values.items() if k in ROBOT_PARAMETERS}
+
+
+def robot_from_parameters(values: Mapping[str, Any]) -> Robot:
+    """
+    Return the robot the simulator node builds from its parameter ``values``.
+
+    ``values`` holds the node's parameters by name (``robot`` among them): the robot's
+    physical values that are set (None: the robot YAML's) override its YAML, and the
+    actuator options and the simulation settings (:data:`SIMULATION_FIELDS`) are taken as
+    they are, as the node takes them. What runs the model without the node (the tuner, the
+    in-process loop) builds the same robot this way. Raises RobotError.
+    """
+    given = {k: values[k] for k in ROBOT_PARAMETERS if values.get(k) is not None}
+    given.update({k: values[k] for k in (*RobotParams.ACTUATOR_FIELDS, *SIMULATION_FIELDS)
+                  if k in values})
+    return load_robot(values.get('robot', 'at2'), given)
 
 
 def _read_yaml(path: Path) -> dict:

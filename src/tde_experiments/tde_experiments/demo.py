@@ -30,8 +30,9 @@ __all__ = ['main']
 def main(argv: list[str] | None = None) -> int:
     """Run the demo; return the process exit code."""
     parser = argparse.ArgumentParser(prog='demo', description=__doc__.splitlines()[0])
-    parser.add_argument('--robot', default='at2',
-                        help='robot preset: at2 (default), kuka_iiwa or panda')
+    parser.add_argument('--robot', default=None,
+                        help="robot preset: at2, kuka_iiwa or panda (default: the --params "
+                             "file's puma_sim robot, else at2)")
     parser.add_argument('--law', default=None,
                         help="control law (default: the --params file's, else tdc)")
     parser.add_argument('--params', metavar='FILE',
@@ -61,6 +62,12 @@ def main(argv: list[str] | None = None) -> int:
     sim.update(parse_assignments(args.sim))
     law = args.law or controller.pop('law', 'tdc')
     controller.pop('law', None)
+    # The robot picks the controller's preset YAML too, so it is one name for both nodes.
+    robot = sim.pop('robot', None)
+    if args.robot is not None and robot is not None and robot != args.robot:
+        parser.error(f'--robot {args.robot}, but the simulator robot is {robot} (--params or '
+                     '--sim): give one')
+    args.robot = args.robot or robot or 'at2'
 
     print(f'demo: {law} on the simulated {args.robot}, {args.duration:g} s in lockstep, '
           f'{args.processes} ...', flush=True)

@@ -298,6 +298,8 @@ class ClosedLoop:
         self._node_name = node_name
         self.logs: dict[str, str] = {}
         self.started_wall = 0.0
+        #: time.monotonic() when run() sent the start call (None before).
+        self.start_call_wall: float | None = None
 
     def __enter__(self) -> 'ClosedLoop':
         import rclpy
@@ -346,6 +348,7 @@ class ClosedLoop:
                 if ready() and start.service_is_ready():
                     ready_since = ready_since or time.monotonic()
                     if time.monotonic() - ready_since >= 0.25:
+                        self.start_call_wall = time.monotonic()
                         start.call_async(Trigger.Request())
                         start_sent = True
                 else:

@@ -19,7 +19,7 @@ short form for a law and trajectory commands.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 import math
 from typing import Any, Mapping, Sequence, TYPE_CHECKING
 
@@ -35,10 +35,11 @@ from tde_fuzzy_controller.core.trajectory import QuinticProfile
 
 if TYPE_CHECKING:   # the model is imported where it is used (as run_in_process does)
     from puma_sim_bridge.model import RobotParams
+    from puma_sim_bridge.robots import Robot
 
 __all__ = ['Command', 'InProcessRun', 'PERIOD_NS', 'ProtocolRun', 'controller_values',
            'robot_params', 'run_in_process', 'run_parameters', 'run_protocol',
-           'simulator_values']
+           'simulated_robot', 'simulator_values']
 
 PERIOD_NS = 2_000_000
 
@@ -112,9 +113,19 @@ def simulator_values(overrides: Mapping[str, Any] | None = None) -> dict[str, An
 
 def robot_params(sim_values: Mapping[str, Any]):
     """Return the RobotParams of simulator parameter values, as the simulator node builds it."""
-    from puma_sim_bridge.model import RobotParams
-    return RobotParams(**{f.name: sim_values[f.name] for f in fields(RobotParams)
-                          if f.name in sim_values})
+    return simulated_robot(sim_values).params()
+
+
+def simulated_robot(sim_values: Mapping[str, Any]) -> Robot:
+    """
+    Return the robot of simulator parameter values, as the simulator node builds it.
+
+    ``sim_values['robot']`` names it (a preset, a robot YAML or a URDF; default the AT2);
+    the physical values that are set override its robot YAML. Raises ValueError
+    (:class:`~puma_sim_bridge.robots.RobotError`) for a robot that cannot be simulated.
+    """
+    from puma_sim_bridge.robots import robot_from_parameters
+    return robot_from_parameters(sim_values)
 
 
 def run_parameters(values: Mapping[str, Any], duration: float,
@@ -124,9 +135,11 @@ def run_parameters(values: Mapping[str, Any], duration: float,
     """
     Run the controller of parameter ``values`` on the simulated arm for ``duration`` s.
 
-    ``values``: every controller parameter (:func:`controller_values`); ``robot``:
-    RobotParams (default: the simulator's defaults, the AT2 with 3 kg and friction on). The
-    arm starts at rest at zero, braked, and reports its holding torque, which seeds the TDE
+    ``values``: every controller parameter (:func:`controller_values`); ``robot``: a
+    :class:`~puma_sim_bridge.robots.Robot` (:func:`simulated_robot`: any preset, robot YAML
+    or URDF), or RobotParams of the AT2 (default: the simulator's defaults, the AT2 with
+    3 kg and friction on). The arm starts at rest at the robot's initial position (the AT2:
+    zero), braked, and reports its holding torque, which seeds the TDE
     (``initial_effort``); then the reference (``reference``: ``hold`` with ``commands``,
     or ``paper_protocol``) is followed as the node follows it. ``divergence_limit`` (rad):
     the run stops once |q_d - q_true| exceeds it on a joint (``stopped`` says so).
@@ -173,12 +186,23 @@ def _run(setup: LawSetup, duration: float, commands: Sequence[Command], *, robot
          supervision=None) -> InProcessRun:
     """Step the model and the core as the two nodes do in lockstep; see run_parameters."""
     from puma_sim_bridge.model import PumaModel, RobotParams
-    robot = robot or RobotParams()
-    n_sub = round(period_ns * 1e-9 / robot.substep)
-    if n_sub < 1 or abs(n_sub * robot.substep - period_ns * 1e-9) > 1e-12:
-        raise ValueError(f'substep {robot.substep} s does not divide the control period '
+    if robot is None or isinstance(robot, RobotParams):
+        params = robot or RobotParams()
+        model, q0 = PumaModel(params), None
+    else:   # a Robot: its URDF and joints, from its initial position, as the node starts it
+        params = robot.params()
+        model, q0 = robot.model(params), robot.values['initial_positions']
+    n_sub = round(period_ns * 1e-9 / params.substep)
+    if n_sub < 1 or abs(n_sub * params.substep - period_ns * 1e-9) > 1e-12:
+        model.close()
+        raise ValueError(f'substep {params.substep} s does not divide the control period '
                          f'{period_ns * 1e-9} s')
     config = setup.config
+    if list(model.joint_names) != list(config.joints):
+        # The node maps a JointState by name; this loop hands the model's order on as it is.
+        model.close()
+        raise ValueError(f'the controller\'s joints {", ".join(config.joints)} are not the '
+                         f'robot\'s {", ".join(model.joint_names)} (in its order)')
     core = TdeController(setup)
     n = config.n
     dt = seconds(period_ns)   # the interval the node's supervisor computes from the stamps
@@ -197,8 +221,8 @@ def _run(setup: LawSetup, duration: float, commands: Sequence[Command], *, robot
     jump = None if supervision is None else (
         np.asarray(supervision.max_joint_velocity) * dt + supervision.tol2)
     count = 0
-    with PumaModel(robot) as model:
-        model.reset()
+    with model:
+        model.reset(q0)
         q = model.measured_position()
         # The braked arm reports its holding torque, the node seeds tau(t-L) with it (within
         # the limits) and takes the reported velocity (zero) as the history's.

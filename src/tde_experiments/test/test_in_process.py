@@ -33,3 +33,24 @@ def test_preempting_a_move_at_random_times_stays_stable(law):
         assert worst < 2e-3, (law, int(at), worst)
         assert run.saturated_steps == 0, (law, int(at))
         np.testing.assert_allclose(run.position_desired[-1], 0.0, atol=1e-12)
+
+
+def test_a_preset_robot_runs_from_its_initial_position_and_mismatched_joints_are_refused():
+    from tde_experiments.harness import controller_param_files
+    from tde_experiments.in_process import (controller_values, run_parameters,
+                                            simulated_robot, simulator_values)
+    from tde_experiments.params_file import read_params_file
+    from puma_sim_bridge.robots import robot_defaults
+    sim = simulator_values({'robot': 'kuka_iiwa', **robot_defaults('kuka_iiwa')})
+    robot = simulated_robot(sim)
+    preset = read_params_file(controller_param_files('kuka_iiwa')[1])
+    values = controller_values({**preset, 'law': 'tdc', 'reference': 'hold'})
+    run = run_parameters(values, 0.1, robot=robot)
+    assert run.position_true.shape == (51, 7)
+    # Held where the preset starts (its initial position is not zero).
+    q0 = np.array(robot.values['initial_positions'])
+    assert np.abs(q0).max() > 0.1
+    assert np.abs(run.position_true - q0).max() < 1e-3
+    with pytest.raises(ValueError, match="the controller's joints waist, shoulder, elbow are "
+                                         "not the robot's lbr_iiwa_joint_1"):
+        run_parameters(controller_values({'law': 'tdc'}), 0.1, robot=robot)

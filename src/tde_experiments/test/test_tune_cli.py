@@ -84,6 +84,25 @@ def test_grid_search_and_a_trajectory_file(tmp_path, capsys, trial_rows):
     assert 'reference a trajectory file' in open(os.path.join(out, 'best.yaml')).read()
 
 
+@pytest.mark.parametrize('robot, joints', [('kuka_iiwa', 7), ('panda', 7)])
+def test_a_preset_is_tuned_on_its_own_joints_and_best_yaml_names_it(
+        tmp_path, capsys, trial_rows, robot, joints):
+    out = str(tmp_path / robot)
+    assert main(['--law', 'tde_fuzzy', '--robot', robot, '--duration', '0.2', '--seed', '3',
+                 '--range', 'k_scale=0.5:4:log', '--trials', '2', '--workers', '1',
+                 '--out', out]) == 0
+    assert f'tde_fuzzy on {robot}' in capsys.readouterr().err
+    names = read_params_file(os.path.join(out, 'best.yaml'))
+    assert len(names['k']) == joints
+    sim = read_params_file(os.path.join(out, 'best.yaml'), 'puma_sim')
+    assert sim['robot'] == robot   # demo --params takes the robot from here
+    row = trial_rows(out)['0']
+    # The preset's joints and M-bar, not the AT2's.
+    first = "lbr_iiwa_joint_1" if robot == "kuka_iiwa" else "panda_joint1"
+    assert float(row[f'max_error_deg.{first}']) < 0.05
+    assert 'max_error_deg.waist' not in row
+
+
 def test_no_feasible_trial_writes_no_best_yaml(tmp_path, capsys):
     out = str(tmp_path / 'none')
     assert main(TINY + ['--trials', '2', '--workers', '1', '--out', out,
@@ -94,9 +113,7 @@ def test_no_feasible_trial_writes_no_best_yaml(tmp_path, capsys):
 
 @pytest.mark.parametrize('args, message', [
     (['--law', 'pid'], "unknown law 'pid': choose from tdc, tde_ivf, tde_tsm, tde_fuzzy"),
-    (['--robot', 'kuka_iiwa'], "unknown robot 'kuka_iiwa': choose from at2; kuka_iiwa is a "
-                               'preset of the simulator that tune cannot run in process yet'),
-    (['--robot', 'ur5'], "unknown robot 'ur5': choose from at2"),
+    (['--robot', 'ur5'], "unknown robot 'ur5': choose from at2, kuka_iiwa, panda"),
     (['--range', 'k_scale=2:2'], 'k_scale: empty range'),
     (['--range', 'k_scale=3:2'], 'k_scale: inverted range'),
     (['--range', 'm_bar=0:1'], 'M-bar must be > 0'),
@@ -187,3 +204,9 @@ def test_ctrl_c_keeps_the_finished_trials_and_resume_completes_them(tmp_path, tr
     resumed = trial_rows(out)
     assert {k: v for k, v in resumed.items() if int(k) < 8} == trial_rows(whole)
     assert all(resumed[k] == v for k, v in kept.items())
+
+
+def test_the_robots_tune_accepts_are_the_simulators_presets():
+    from puma_sim_bridge.robots import PRESETS
+    from tde_experiments.tuning.scenario import ROBOTS
+    assert ROBOTS == PRESETS

@@ -81,45 +81,49 @@ def bare_lockstep(law: str = 'tde_fuzzy', duration: float = 20.0, *,
                   executor: str | None = None, env: dict | None = None,
                   processes: str = 'separate', composed_executor: str | None = None) -> dict:
     """
-    Run the protocol in lockstep over DDS with nothing but /clock observed; return timing.
+    Run the protocol in lockstep over DDS with nothing observed per step; return timing.
 
-    This process only subscribes to /clock (8 bytes a step) to know the simulated time; the
-    controller state and the ground truth then have no reader and are not published.
-    ``executor`` sets both nodes' executor; ``env`` is added to both processes;
-    ``processes`` is the harness's (composed or separate), ``composed_executor`` the
-    composed process's executor.
+    The simulator pauses at ``duration`` (its ``pause_at``: exactly after duration * rate
+    steps) and says so on ``/puma_sim/paused``, the one message this process receives: no
+    reader of /clock, the controller state or the ground truth, so none is published. (A
+    reader of /clock in this process, as this bench had before, costs the simulator a
+    cross-process publish a step: 4.05x instead of 5.5-6.6x composed, measured.) The wall
+    time runs from the start call to the pause. ``executor`` sets both nodes' executor;
+    ``env`` is added to both processes; ``processes`` is the harness's (composed or
+    separate), ``composed_executor`` the composed process's executor.
     """
-    from rosgraph_msgs.msg import Clock
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+    from std_msgs.msg import Bool
 
     from tde_experiments.bench.realtime import process_cpu
     from tde_experiments.harness import ClosedLoop
-    stamps: list[float] = []
-    walls: list[float] = []
     cpu: dict = {}
-    params = {'executor': executor} if executor else None
+    wall: dict = {}
+    params = {'executor': executor} if executor else {}
 
-    def on_clock(msg) -> None:
-        stamps.append(msg.clock.sec + 1e-9 * msg.clock.nanosec)
-        walls.append(time.monotonic())
-        if len(stamps) == 1:
-            cpu['start'] = process_cpu(loop)
+    def on_paused(msg) -> None:
+        if msg.data and 'end' not in wall:
+            wall['end'] = time.monotonic()
+            cpu['end'] = process_cpu(loop)
 
     def done() -> bool:
-        if len(stamps) > 1 and stamps[-1] - stamps[0] >= duration - 1e-9:
-            cpu['end'] = process_cpu(loop)
-            return True
-        return False
+        if 'start' not in cpu and loop.start_call_wall is not None:
+            cpu['start'] = process_cpu(loop)
+        return 'end' in wall
 
-    loop = ClosedLoop(law, node_name='bench_lockstep', sim_params=params,
-                      controller_params=params, env=env, processes=processes,
+    loop = ClosedLoop(law, node_name='bench_lockstep',
+                      sim_params={**params, 'pause_at': float(duration)},
+                      controller_params=params or None, env=env, processes=processes,
                       executor=composed_executor)
     with loop:
-        sub = loop.node.create_subscription(Clock, '/clock', on_clock, 10)
+        sub = loop.node.create_subscription(
+            Bool, '/puma_sim/paused', on_paused,
+            QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
         loop.run(done, lambda: sub.get_publisher_count() > 0, 600.0, f'{duration} s')
-    wall = walls[-1] - walls[0]
-    steps = len(stamps) - 1
-    return {'wall_time_s': wall, 'real_time_factor': duration / wall, 'steps': len(stamps),
-            'us_per_step': 1e6 * wall / steps,
+    seconds = wall['end'] - loop.start_call_wall
+    steps = round(duration * 500)   # the simulator's rate (config/simulator.yaml)
+    return {'wall_time_s': seconds, 'real_time_factor': duration / seconds, 'steps': steps,
+            'us_per_step': 1e6 * seconds / steps,
             'cpu_us_per_step': {name: 1e6 * (cpu['end'][name] - cpu['start'][name]) / steps
                                 for name in cpu['start']},
             'executor': executor or 'default', 'env': env or {}, 'processes': processes,

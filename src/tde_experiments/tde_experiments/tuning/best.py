@@ -18,7 +18,7 @@ from typing import Any, Mapping
 from tde_experiments.in_process import CONTROLLER_NODE, controller_values, simulator_values
 from tde_experiments.params_file import write_params_file
 from tde_experiments.tuning.runner import Job, PARAMETER_COLUMNS, SCALAR_COLUMNS
-from tde_experiments.tuning.scenario import ROBOTS
+from tde_experiments.tuning.scenario import robot_preset
 
 __all__ = ['SIMULATOR_NODE', 'best_sections', 'write_best']
 
@@ -34,7 +34,7 @@ def _writable(name: str) -> bool:
 def best_sections(job: Job, row: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
     """Return ``{node: {dotted.name: value}}`` of the best trial ``row``."""
     scenario = job.scenario
-    preset = ROBOTS[scenario.robot]()
+    preset = robot_preset(scenario.robot)
     # What demo runs when given nothing: the preset, the protocol, the paper's law at rest.
     demo_default = controller_values({**preset.controller, 'reference': 'paper_protocol',
                                       'rest.quiet': False})
@@ -50,6 +50,8 @@ def best_sections(job: Job, row: Mapping[str, Any]) -> dict[str, dict[str, Any]]
     sim_default = simulator_values(preset.simulator)
     simulator = {'payload_mass': float(scenario.simulator['payload_mass']),
                  'friction_enabled': bool(scenario.simulator['friction_enabled'])}
+    if scenario.robot != 'at2':   # demo --params takes the robot from here
+        simulator['robot'] = scenario.robot
     simulator.update({k: v for k, v in scenario.simulator.items()
                       if k not in simulator and sim_default.get(k) != v})
     simulator['m_bar'] = controller['m_bar']

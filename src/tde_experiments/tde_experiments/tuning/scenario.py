@@ -7,26 +7,27 @@ the paper's protocol (``reference: paper_protocol`` with the paper's law at rest
 ``rest.quiet: false``, as the experiment harness runs it), or one trajectory from a file
 (``reference: hold``). It is plain data, sent to the workers as it is.
 
-Robots are presets by name (:data:`ROBOTS`): a preset gives the simulator's parameters and
-the controller's per-robot ones (joints, M-bar, limits). ``at2`` is the simulated AT2 of
-``puma_sim_bridge``; a preset of another arm is one more entry once the simulator's model
-runs it.
+Robots are the simulator's presets by name (:data:`ROBOTS`: ``at2``, ``kuka_iiwa``,
+``panda``): a preset gives the simulator's parameters (its robot YAML's values) and the
+controller's per-robot ones (config/robots/<preset>.yaml: joints, M-bar, gains, limits),
+as ``demo --robot`` and the launch file's ``robot:=`` layer them.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import yaml
 
-from tde_experiments.in_process import (Command, controller_values, robot_params,
-                                        run_parameters, simulator_values)
+from tde_experiments.in_process import (Command, controller_values, run_parameters,
+                                        simulated_robot, simulator_values)
 from tde_experiments.tuning.errors import TuneError
 from tde_fuzzy_controller.core.config import LAWS
 from tde_fuzzy_controller.core.joint_trajectory import NS, TrajectoryPoint
 
-__all__ = ['ROBOTS', 'RobotPreset', 'Scenario', 'make_scenario', 'read_trajectory']
+__all__ = ['ROBOTS', 'RobotPreset', 'Scenario', 'make_scenario', 'read_trajectory',
+           'robot_preset']
 
 
 @dataclass(frozen=True)
@@ -38,19 +39,31 @@ class RobotPreset:
     controller: Mapping[str, Any] = field(default_factory=dict)
 
 
-def _at2() -> RobotPreset:
-    # The simulator's and the controller's defaults are the AT2's.
-    return RobotPreset('at2')
+def _preset(name: str) -> RobotPreset:
+    """Return a simulator preset with the controller's values for it (RobotError, ValueError)."""
+    from puma_sim_bridge.robots import robot_defaults
+    if name == 'at2':   # the simulator's and the controller's defaults are the AT2's
+        return RobotPreset('at2')
+    from tde_experiments.harness import controller_param_files
+    from tde_experiments.params_file import read_params_file
+    controller: dict[str, Any] = {}
+    for path in controller_param_files(name)[1:]:
+        controller.update(read_params_file(path))
+    return RobotPreset(name, {'robot': name, **robot_defaults(name)}, controller)
 
 
-#: Robot presets ``--robot`` accepts: the AT2 so far. The simulator's other presets
-#: (puma_sim_bridge.robots: kuka_iiwa, panda) plug in here, each with its simulator values
-#: and its controller YAML (config/robots/<preset>.yaml), once the in-process loop starts
-#: them as the simulator node does (their URDF, joints and initial positions).
-ROBOTS: dict[str, Callable[[], RobotPreset]] = {'at2': _at2}
+#: Robot presets ``--robot`` accepts: the simulator's (puma_sim_bridge.robots.PRESETS).
+ROBOTS: tuple[str, ...] = ('at2', 'kuka_iiwa', 'panda')
 
-#: The simulator's presets that tune does not run yet.
-COMING = ('kuka_iiwa', 'panda')
+
+def robot_preset(name: str) -> RobotPreset:
+    """Return the preset ``name`` (TuneError for an unknown one)."""
+    if name not in ROBOTS:
+        raise TuneError(f'unknown robot {name!r}: choose from {", ".join(ROBOTS)}')
+    try:
+        return _preset(name)
+    except (OSError, ValueError) as err:
+        raise TuneError(f'robot {name}: {err}') from None
 
 
 @dataclass(frozen=True)
@@ -79,7 +92,7 @@ class Scenario:
         """Run the scenario with ``overrides`` on the base controller parameters."""
         values = dict(self.controller, **overrides)
         return run_parameters(values, self.duration, self.commands,
-                              robot=robot_params(self.simulator),
+                              robot=simulated_robot(self.simulator),
                               divergence_limit=self.divergence_limit)
 
 
@@ -141,11 +154,7 @@ def make_scenario(law: str, robot: str = 'at2', *, params: Mapping[str, Any] | N
     if law not in LAWS:
         raise TuneError(f'unknown law {law!r}: choose from {", ".join(LAWS)} (the baselines '
                         'pid and ctc are not tuned)')
-    if robot not in ROBOTS:
-        coming = (f'; {robot} is a preset of the simulator that tune cannot run in process '
-                  'yet') if robot in COMING else ''
-        raise TuneError(f'unknown robot {robot!r}: choose from {", ".join(ROBOTS)}{coming}')
-    preset = ROBOTS[robot]()
+    preset = robot_preset(robot)
     overrides = dict(preset.controller)
     overrides.update(params or {})
     overrides['law'] = law
@@ -166,7 +175,7 @@ def make_scenario(law: str, robot: str = 'at2', *, params: Mapping[str, Any] | N
         raise TuneError(f'controller parameters: {err}') from None
     try:
         simulator = simulator_values({**preset.simulator, **(sim or {})})
-        robot_params(simulator)
+        simulated_robot(simulator).params()
     except ValueError as err:
         raise TuneError(f'simulator parameters: {err}') from None
     commands: tuple[Command, ...] = ()
