@@ -209,6 +209,13 @@ class Schema:
         specs = list(specs)
         self.parameters = {s.name: s for s in specs if not s.map_key}
         self.mapped = {s.name: s for s in specs if s.map_key}   # name: the prefix
+        # name -> the names whose custom validators read it (same_size_as: joints ...).
+        self._readers: dict[str, set[str]] = {}
+        for spec in specs:
+            for rule, args in spec.validation:
+                if rule in CUSTOM and args:
+                    self._readers.setdefault(str(args[0]), set()).add(spec.name)
+        self._defaults = self.defaults()
 
     def __contains__(self, name: str) -> bool:
         return self.spec(name) is not None
@@ -231,8 +238,29 @@ class Schema:
         Cross-parameter validators read missing names' defaults. ``strict``: an unknown name
         is a failure; otherwise it is not checked (a node's own ``use_sim_time``).
         """
-        merged = {**self.defaults(), **values}
-        for name, value in values.items():
+        return self._reason(values, values, strict)
+
+    def reason_changed(self, values: Mapping[str, Any], changed: Iterable[str], *,
+                       strict: bool = True) -> str | None:
+        """
+        Return why ``values`` are refused, given that only the names ``changed`` differ.
+
+        For a change to values that were valid: the changed names are checked, and so is
+        every name whose validator reads one of them (a per-joint list when ``joints``
+        changes); the others cannot have become invalid. The same answer as
+        :meth:`reason` then, at the cost of the names checked (a live change of one
+        parameter checks one instead of the node's ~70).
+        """
+        names = set(changed)
+        for name in list(names):
+            names |= self._readers.get(name, set())
+        return self._reason({n: values[n] for n in names if n in values}, values, strict)
+
+    def _reason(self, check: Mapping[str, Any], values: Mapping[str, Any],
+                strict: bool) -> str | None:
+        """Return why a name of ``check`` is refused, in the context of ``values``."""
+        merged = {**self._defaults, **values}
+        for name, value in check.items():
             spec = self.spec(name)
             if spec is None:
                 if strict:

@@ -203,3 +203,18 @@ def test_descriptor_carries_the_schema_fields(schema):
     assert (d.description, d.additional_constraints, d.read_only, d.dynamic_typing) == \
         ('A rate.', 'in [0.5, 100]; divides 1 kHz', False, True)
     assert descriptor(schema.spec('joints')).read_only
+
+
+def test_a_change_checks_the_changed_names_and_their_readers_only(schema):
+    valid = schema.defaults()
+    # A changed name is checked as reason() checks it.
+    assert schema.reason_changed({**valid, 'count': 0}, ['count']).startswith('count = 0')
+    # A name that did not change is not checked again (it was valid before the change).
+    assert schema.reason_changed({**valid, 'count': 0}, ['rate']) is None
+    # A change of joints checks what is sized by it.
+    three = {**valid, 'joints': ['a', 'b', 'c']}
+    assert schema.reason_changed(three, ['joints']).startswith('gains: expected 3 values')
+    assert schema.reason_changed({**three, 'gains': [1.0, 1.0, 1.0]}, ['joints']) is None
+    assert schema.reason_changed({**valid, 'spare': 1}, ['spare']).startswith(
+        "unknown parameter 'spare'")
+    assert schema.reason_changed({**valid, 'spare': 1}, ['spare'], strict=False) is None

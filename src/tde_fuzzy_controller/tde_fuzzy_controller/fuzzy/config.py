@@ -9,13 +9,14 @@ names the field.
 
 from __future__ import annotations
 
+import collections
 from dataclasses import dataclass, replace
+import functools
 import math
-import numbers
 import re
 
 from tde_fuzzy_controller.fuzzy.errors import FisError
-from tde_fuzzy_controller.fuzzy.membership import points_error
+from tde_fuzzy_controller.fuzzy.membership import is_real, points_error
 from tde_fuzzy_controller.fuzzy.table import build
 
 __all__ = ['DEFUZZIFIERS', 'PAPER_INPUT_SETS', 'PAPER_OUTPUT_SETS', 'PAPER_RULES', 'SET_NAME',
@@ -65,7 +66,7 @@ def is_set_name(name) -> bool:
 
 
 def _number(v):
-    if isinstance(v, numbers.Real) and not isinstance(v, bool):
+    if is_real(v):
         return float(v)
     return v
 
@@ -139,7 +140,8 @@ class FisConfig:
     @classmethod
     def paper(cls, **changes) -> 'FisConfig':
         """Return the paper's FIS (sets of Figs. 2-3, rules 1-7), with optional changes."""
-        return replace(cls(), **changes)
+        paper = _paper(cls)   # built and checked once: a config is immutable
+        return replace(paper, **changes) if changes else paper
 
     def validate(self) -> None:
         """
@@ -161,7 +163,7 @@ def _check_range(name: str, r) -> tuple[float, float]:
     except (TypeError, ValueError):
         raise FisError((name,), f'expected (lo, hi), got {r!r}') from None
     for v in (lo, hi):
-        if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v):
+        if not is_real(v) or not math.isfinite(v):
             raise FisError((name,), f'{v!r} is not a finite number')
     if not lo < hi:
         raise FisError((name,), f'must be ordered lo < hi, got ({lo}, {hi})')
@@ -195,6 +197,18 @@ def _check_sets(kind: str, sets, universe: tuple[float, float]) -> list[str]:
     return names
 
 
+@functools.lru_cache(maxsize=None)
+def _paper(cls: type) -> FisConfig:
+    return cls()
+
+
+# The last configs that passed check_structure, by identity (a config is immutable): the
+# parameter parser, ControllerConfig.validate and MamdaniFis each check the config they
+# get, and a live change hands the same object through all three. Not by equality: True
+# == 1.0, so an equal config may still be refused.
+_CHECKED: collections.deque = collections.deque(maxlen=8)
+
+
 def check_structure(cfg: FisConfig) -> None:
     """
     Raise :class:`~.errors.FisError` at the first structural fault of ``cfg``.
@@ -204,13 +218,15 @@ def check_structure(cfg: FisConfig) -> None:
     sets, each input set at most once). Not checked: the stability condition (see
     :meth:`FisConfig.validate`).
     """
+    if any(c is cfg for c in _CHECKED):
+        return
     if not (isinstance(cfg.defuzzifier, str) and cfg.defuzzifier in DEFUZZIFIERS):
         raise FisError(('defuzzifier',), f'unknown {cfg.defuzzifier!r}; choose one of '
                        + ', '.join(repr(d) for d in DEFUZZIFIERS))
     in_range = _check_range('input_range', cfg.input_range)
     out_range = _check_range('output_range', cfg.output_range)
     scale = cfg.input_scale
-    if (isinstance(scale, bool) or not isinstance(scale, numbers.Real)
+    if (not is_real(scale)
             or not math.isfinite(scale) or scale <= 0.0):
         raise FisError(('input_scale',), f'must be a finite number > 0, got {scale!r}')
     if not isinstance(cfg.allow_unstable, bool):
@@ -236,3 +252,4 @@ def check_structure(cfg: FisConfig) -> None:
         if a in seen:
             raise FisError(('rules', k), f'input set {a!r} already has a rule', arrow)
         seen.add(a)
+    _CHECKED.append(cfg)

@@ -14,8 +14,15 @@ from typing import Sequence, Union
 
 import numpy as np
 
-__all__ = ['corners', 'membership', 'points_error', 'scalar_or_array', 'trapezoid',
+__all__ = ['corners', 'is_real', 'membership', 'points_error', 'scalar_or_array', 'trapezoid',
            'trapezoid_array', 'triangle']
+
+
+def is_real(v) -> bool:
+    """Return whether ``v`` is a real number and not a bool (float and int first: fast)."""
+    # The ABC check costs ~1 us a call; a live FIS change checks ~1000 numbers, in the
+    # thread that holds the interpreter the control thread needs (README, Live tuning).
+    return type(v) in (float, int) or (isinstance(v, numbers.Real) and not isinstance(v, bool))
 
 
 def corners(points: Sequence[float]) -> tuple[float, float, float, float]:
@@ -68,7 +75,7 @@ def points_error(points) -> str:
     if n not in (3, 4):
         return f'points {tuple(points)}: expected 3 (triangle) or 4 (trapezoid), got {n}'
     for v in points:
-        if isinstance(v, bool) or not isinstance(v, numbers.Real):
+        if not is_real(v):
             return f'points {tuple(points)}: {v!r} is not a number'
         if not math.isfinite(v):
             return f'points {tuple(points)}: {v} is not finite'

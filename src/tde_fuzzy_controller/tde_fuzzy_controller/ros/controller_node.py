@@ -228,10 +228,15 @@ class TdeFuzzyControllerNode(Node):
 
     def _on_set_parameters(self, params) -> SetParametersResult:
         values = self._values(params)
+        changed = {p.name for p in params}
         try:
-            if any(p.name == FIS_FILE for p in params) and values[FIS_FILE]:
-                values.update(file_values(values[FIS_FILE], values))
-            settings = build_settings(values, self._settings)
+            if FIS_FILE in changed and values[FIS_FILE]:
+                file = file_values(values[FIS_FILE], values)
+                values.update(file)
+                changed.update(file)
+            # Only what changed is checked and rebuilt: this thread holds the interpreter
+            # the control thread needs (README, Live tuning).
+            settings = build_settings(values, self._settings, changed)
         except (ValueError, TypeError, OSError) as err:
             return SetParametersResult(successful=False, reason=str(err))
         self._settings = settings  # one assignment; the control thread picks it up

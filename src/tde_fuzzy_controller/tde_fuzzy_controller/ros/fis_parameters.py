@@ -25,12 +25,12 @@ and they import it when called, so that the mapping stays importable without ROS
 
 from __future__ import annotations
 
-import numbers
 from typing import Any, Mapping, Sequence
 
 from tde_fuzzy_controller.fuzzy.config import (check_structure, FisConfig, is_set_name,
                                                SET_NAME)
 from tde_fuzzy_controller.fuzzy.errors import FisError, PathItem
+from tde_fuzzy_controller.fuzzy.membership import is_real
 from tde_fuzzy_controller.fuzzy.matlab import read_fis
 from tde_ros_utils.parameter_schema import load_schema
 
@@ -102,7 +102,7 @@ def to_parameters(config: FisConfig) -> dict[str, Any]:
 
 
 def _is_number(v) -> bool:
-    return isinstance(v, numbers.Real) and not isinstance(v, bool)
+    return is_real(v)
 
 
 def _sequence(name: str, value) -> list:

@@ -11,7 +11,7 @@ rules apply to a params YAML, to ``ros2 param set`` and to the tests.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any, Iterable, Mapping
 
 from tde_ros_utils.parameter_schema import load_schema, ParameterSpec
 
@@ -104,22 +104,38 @@ def _baseline(config: ControllerConfig, values: Mapping[str, Any], previous):
     return make(cfg), cfg
 
 
-def build_settings(values: Mapping[str, Any], previous: Settings | None = None) -> Settings:
+def build_settings(values: Mapping[str, Any], previous: Settings | None = None,
+                   changed: Iterable[str] | None = None) -> Settings:
     """
     Return validated settings from parameter values (the FIS tables are built here).
 
     ``values`` maps every name of :data:`PARAMETERS` and the ``fis.*`` names to their
     values. A baseline controller of ``previous`` is reused when its configuration did not
-    change. Raises ValueError naming the parameter that is wrong.
+    change. ``changed``: the names that differ from the values ``previous`` was built from
+    (a live change): only they (and the names whose validators read them) are validated
+    again, and the FIS and the law's set-up of ``previous`` are reused when nothing they
+    are built from changed, so that a change costs the parameter thread, which holds the
+    interpreter the control thread needs, what it changes (README, Live tuning). None:
+    everything is checked and built. Raises ValueError naming the parameter that is wrong.
     """
-    SCHEMA.validate(values, strict=False)   # types, ranges, lengths; the rest below
-    fis_values = {k: v for k, v in values.items() if k.startswith('fis.') and k != FIS_FILE}
+    names = None if previous is None or changed is None else set(changed)
+    if names is None:
+        SCHEMA.validate(values, strict=False)   # types, ranges, lengths; the rest below
+    else:
+        why = SCHEMA.reason_changed(values, names, strict=False)
+        if why:
+            raise ValueError(why)
+    if names is not None and not any(n.startswith('fis.') for n in names):
+        fis = previous.setup.config.fis
+    else:
+        fis = from_parameters({k: v for k, v in values.items()
+                               if k.startswith('fis.') and k != FIS_FILE})
     config = ControllerConfig(
         joints=tuple(values['joints']), law=values['law'], kp=_floats(values, 'kp'),
         kd=_floats(values, 'kd'), m_bar=_floats(values, 'm_bar'),
         effort_limits=_floats(values, 'effort_limits'), k=_floats(values, 'k'),
         gamma=_floats(values, 'gamma'), law_switch_time=float(values['law_switch_time']),
-        fis=from_parameters(fis_values),
+        fis=fis,
         trajectory=ProfileConfig(targets_deg=_floats(values, 'trajectory.targets_deg'),
                                  move_duration=float(values['trajectory.move_duration'])))
     rate = float(values['control_rate'])
@@ -148,7 +164,10 @@ def build_settings(values: Mapping[str, Any], previous: Settings | None = None) 
                       pull_rate=float(values['rest.pull_rate']),
                       pull_limit=float(values['rest.pull_limit']),
                       stuck_time=float(values['rest.stuck_time']))
-    return Settings(setup=LawSetup(config, anti_windup=values['anti_windup'], rest=rest),
+    setup = previous.setup if previous is not None and previous.setup.config == config and \
+        previous.setup.anti_windup == values['anti_windup'] and previous.setup.rest == rest \
+        else LawSetup(config, anti_windup=values['anti_windup'], rest=rest)
+    return Settings(setup=setup,
                     period=1.0 / rate, initial_effort=values['initial_effort'],
                     baseline=baseline, baseline_config=baseline_config,
                     supervision=supervision, reference=values['reference'],
