@@ -35,6 +35,7 @@ def test_preempting_a_move_at_random_times_stays_stable(law):
         np.testing.assert_allclose(run.position_desired[-1], 0.0, atol=1e-12)
 
 
+@pytest.mark.node   # the preset's controller YAML is read from the installed share
 def test_a_preset_robot_runs_from_its_initial_position_and_mismatched_joints_are_refused():
     from tde_experiments.harness import controller_param_files
     from tde_experiments.in_process import (controller_values, run_parameters,

@@ -84,6 +84,7 @@ def test_grid_search_and_a_trajectory_file(tmp_path, capsys, trial_rows):
     assert 'reference a trajectory file' in open(os.path.join(out, 'best.yaml')).read()
 
 
+@pytest.mark.node   # the preset's controller YAML is read from the installed share
 @pytest.mark.parametrize('robot, joints', [('kuka_iiwa', 7), ('panda', 7)])
 def test_a_preset_is_tuned_on_its_own_joints_and_best_yaml_names_it(
         tmp_path, capsys, trial_rows, robot, joints):

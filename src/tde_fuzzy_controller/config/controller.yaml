@@ -66,6 +66,7 @@ tde_fuzzy_controller:
     # Executor of the control thread: events (rclpy EventsExecutor, measured fastest) or
     # single_threaded. Read at start-up.
     executor: events
+    fis_build_process: true   # a changed FIS is built in a helper process
     # The reference: hold (the position at activation, until a trajectory arrives on
     # ~/joint_trajectory) or paper_protocol (the built-in test below; the experiment, demo
     # and sim_demo.launch.py choose it).

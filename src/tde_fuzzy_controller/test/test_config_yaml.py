@@ -52,11 +52,12 @@ def test_schema_defaults_are_the_cores():
                     name
                 checked += 1
                 break
-    # The node's own: control_rate, executor, initial_effort, anti_windup (LawSetup's), and
+    # The node's own: control_rate, executor, fis_build_process, initial_effort,
+    # anti_windup (LawSetup's), and
     # the trajectory interface's reference, position_lower/upper, trajectory.max_start_age
     # (TrajectoryLimits: in ns, checked below), the action's action_type,
     # action_monitor_rate and constraints.* (ToleranceDefaults, other names: below).
-    assert checked == len(PARAMETERS) - 14
+    assert checked == len(PARAMETERS) - 15
     from tde_fuzzy_controller.core.joint_trajectory import TrajectoryLimits
     from tde_fuzzy_controller.core.trajectory_goal import ToleranceDefaults
     assert defaults['trajectory.max_start_age'] * 1e9 == \

@@ -164,6 +164,12 @@ def lockstep_throughput(law: str = 'tde_fuzzy', duration: float = 20.0) -> dict:
     return out
 
 
+def _change_ms(x: dict) -> str:
+    """Return a change's wall time in the tuning thread, median / max ms, as text."""
+    c = x.get('change_wall_ms') or {}
+    return f'{c["median"]:.2f} / {c["max"]:.2f} ms' if c else '-'
+
+
 def _print_realtime(title: str, r: dict) -> None:
     lat, pub, ct = r['latency_us'], r['publish_interval_us'], r['controller_compute_us']
     cpu = ', '.join(f'{k} {v:.1f} %' for k, v in r['cpu_percent_of_one_core'].items())
@@ -337,24 +343,31 @@ def main(argv: list[str] | None = None) -> int:
         print('\n[tuning] fis.input.Zero changed every 50 ms')
         print('    in this process, 6 s each: gaps > 0.5 ms of a clock-reading thread; the '
               'tuning thread ran in them (p99 / max ms, gaps > 0.5 ms)')
-        for interval in (0.005, SWITCH_INTERVAL):
-            for changes in (False, True):
-                x = interpreter_stalls(interval, changes)
-                tuning['interpreter'][f'{interval * 1e3:g}ms/{changes}'] = x
-                w = x['interpreter_wait_ms']
-                print(f'    switch {interval * 1e3:>4g} ms, {x["changes"]:3d} changes: gaps > '
-                      f'0.5 ms {x["over_0.5ms"]:4d}, p99 {x["p99_ms"]:.2f} ms, max '
-                      f'{x["max_ms"]:.1f} ms; tuning thread in them p99 {w["p99"]:.2f} / '
-                      f'max {w["max"]:.2f} ms, {w["over_0.5ms"]} > 0.5 ms')
+        # (switch interval, changes, fresh): repeated values find their FIS built; fresh
+        # ones build one per change, as tuning by hand does.
+        runs = [(0.005, False, False), (0.005, True, False), (SWITCH_INTERVAL, False, False),
+                (SWITCH_INTERVAL, True, False), (SWITCH_INTERVAL, True, True)]
+        for interval, changes, fresh in runs:
+            x = interpreter_stalls(interval, changes, fresh=fresh)
+            tuning['interpreter'][f'{interval * 1e3:g}ms/{changes}'
+                                  f'{"/fresh" if fresh else ""}'] = x
+            w = x['interpreter_wait_ms']
+            kind = 'new' if fresh else 'old'
+            print(f'    switch {interval * 1e3:>4g} ms, {x["changes"]:3d} changes'
+                  f'{f" ({kind} values)" if changes else "":<13}: gaps > 0.5 ms '
+                  f'{x["over_0.5ms"]:4d}, p99 {x["p99_ms"]:.2f} ms, max {x["max_ms"]:.1f} ms; '
+                  f'tuning thread in them p99 {w["p99"]:.2f} / max {w["max"]:.2f} ms, '
+                  f'{w["over_0.5ms"]} > 0.5 ms; a change {_change_ms(x)}')
         print('    real time over ROS, 6 s without then 6 s with changes: command gaps > 5 ms, '
               'p99 gap')
         for processes in ('separate', 'composed'):
-            for interval in (0.005, None):
-                x = realtime_tuning(processes, interval)
-                key = f'{processes}/{"5ms" if interval else "nodes"}'
+            for interval, fresh in ((0.005, False), (None, False), (None, True)):
+                x = realtime_tuning(processes, interval, fresh=fresh)
+                key = f'{processes}/{"5ms" if interval else "nodes"}{"/fresh" if fresh else ""}'
                 tuning['realtime'][key] = x
                 q, c = x['quiet'], x['changes']
-                print(f'    {processes:<8} switch {"5 ms" if interval else "nodes":<5}: quiet '
+                print(f'    {processes:<8} switch {"5 ms" if interval else "nodes":<5}'
+                      f'{" new values" if fresh else "":<11}: quiet '
                       f'{q["over_5ms"]:3d} gaps > 5 ms, p99 {q["p99_ms"]:.2f} ms | '
                       f'{c["changes"]} changes {c["over_5ms"]:3d} gaps > 5 ms, p99 '
                       f'{c["p99_ms"]:.2f} ms')

@@ -35,6 +35,21 @@ ZEROS = ([-0.05, 0.0, 0.05], [-0.04, 0.0, 0.04])
 CHANGE_PERIOD = 0.05
 
 
+def zero_set(i: int, fresh: bool) -> list[float]:
+    """
+    Return the ``fis.input.Zero`` of change ``i``.
+
+    ``fresh`` False: :data:`ZEROS` alternated, so that after two changes every FIS is one
+    built before (the build is cached by value); True: a new set each time (0.05 shrinking
+    by 1e-5 per change, valid for 1000 changes), so that every change builds its FIS, as
+    a user tuning by hand does.
+    """
+    if not fresh:
+        return ZEROS[i % 2]
+    z = 0.05 - 1e-5 * (i % 1000)
+    return [-z, 0.0, z]
+
+
 def _gap_figures(gaps_s: np.ndarray, changes: int, over_ms: tuple = (0.5, 1.0, 5.0)) -> dict:
     g = np.asarray(gaps_s, dtype=float) * 1e3
     out = {'changes': changes, 'n': int(g.size),
@@ -45,12 +60,14 @@ def _gap_figures(gaps_s: np.ndarray, changes: int, over_ms: tuple = (0.5, 1.0, 5
     return out
 
 
-def interpreter_stalls(interval: float, changes: bool, duration: float = 6.0) -> dict:
+def interpreter_stalls(interval: float, changes: bool, duration: float = 6.0,
+                       fresh: bool = False) -> dict:
     """
     Return the gaps a clock-reading thread sees while the controller node takes changes.
 
     ``interval`` is the interpreter's switch interval for the run, s (restored after);
-    ``changes`` False: the same loop without changes (the machine's own stalls).
+    ``changes`` False: the same loop without changes (the machine's own stalls); ``fresh``:
+    see :func:`zero_set`.
     """
     import domain_coordinator
     import rclpy
@@ -73,7 +90,7 @@ def interpreter_stalls(interval: float, changes: bool, duration: float = 6.0) ->
                 i += 1
                 t0 = time.perf_counter()
                 result = node.set_parameters([Parameter('fis.input.Zero',
-                                                        value=ZEROS[i % 2])])[0]
+                                                        value=zero_set(i, fresh))])[0]
                 build_s.append(time.perf_counter() - t0)
                 if not result.successful:
                     raise RuntimeError(f'change refused: {result.reason}')
@@ -111,7 +128,7 @@ def interpreter_stalls(interval: float, changes: bool, duration: float = 6.0) ->
         'p99': float(np.percentile(waits, 99)) if waits.size else 0.0,
         'max': float(waits.max()) if waits.size else 0.0,
         'over_0.5ms': int((waits > 0.5).sum()), 'total': float(waits.sum())}
-    out.update({'switch_interval_ms': interval * 1e3, 'duration_s': duration,
+    out.update({'switch_interval_ms': interval * 1e3, 'duration_s': duration, 'fresh': fresh,
                 'stalled_ms_total': float(np.sum(gaps) * 1e3),
                 'change_wall_ms': ({'median': float(np.median(build_s) * 1e3),
                                     'max': float(np.max(build_s) * 1e3)} if build_s else {})})
@@ -119,13 +136,13 @@ def interpreter_stalls(interval: float, changes: bool, duration: float = 6.0) ->
 
 
 def realtime_tuning(processes: str, switch_interval: float | None = None,
-                    duration: float = 6.0, law: str = 'tde_fuzzy') -> dict:
+                    duration: float = 6.0, law: str = 'tde_fuzzy', fresh: bool = False) -> dict:
     """
     Run real time for ``duration`` s quiet, then ``duration`` s with changes; return gaps.
 
     ``switch_interval`` (s) is given to the node processes (TDE_SWITCH_INTERVAL); None:
-    theirs. Gaps are between the commands received by this process (its own stalls
-    included, the same in both halves).
+    theirs; ``fresh``: see :func:`zero_set`. Gaps are between the commands received by
+    this process (its own stalls included, the same in both halves).
     """
     from rcl_interfaces.srv import SetParameters
     from rclpy.parameter import Parameter
@@ -167,7 +184,7 @@ def realtime_tuning(processes: str, switch_interval: float | None = None,
             if now >= next_change:
                 i += 1
                 next_change += CHANGE_PERIOD
-                value = Parameter('fis.input.Zero', value=ZEROS[i % 2]).to_parameter_msg()
+                value = Parameter('fis.input.Zero', value=zero_set(i, fresh)).to_parameter_msg()
                 futures.append(client.call_async(SetParameters.Request(parameters=[value])))
             loop.spin_once(max(0.0, min(0.01, next_change - time.perf_counter())))
         marks.append(time.perf_counter())
@@ -179,7 +196,7 @@ def realtime_tuning(processes: str, switch_interval: float | None = None,
                    f.result().results[0].successful)
     t = np.array(arrivals)
     out = {'processes': processes, 'switch_interval_s': switch_interval,
-           'duration_s': duration}
+           'duration_s': duration, 'fresh': fresh}
     for key, (a, b), n in (('quiet', marks[:2], 0), ('changes', marks[1:], accepted)):
         inside = t[(t >= a) & (t < b)]
         out[key] = _gap_figures(np.diff(inside), n)

@@ -21,8 +21,9 @@ that fuzzy(-x) = -fuzzy(x) and fuzzy(0) = 0 hold exactly, not just to rounding.
 
 from __future__ import annotations
 
-import functools
+import collections
 import math
+import threading
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -198,19 +199,76 @@ class Table:
         return y
 
 
-@functools.lru_cache(maxsize=16)
-def build(config: FisConfig) -> tuple[Geometry, Table]:
-    """
-    Build the geometry and the table of a structurally valid config; check the sign.
-
-    Cached by value (configs are frozen and hashable; tables are never modified), so that
-    ``validate()`` followed by ``MamdaniFis(config)`` builds once. Failures are not cached.
-    """
+def _build(config: FisConfig) -> tuple[Geometry, Table]:
     geometry = Geometry(config)
     table = Table(geometry, config.defuzzifier)
     if not config.allow_unstable:
         check_sign(geometry, table)
     return geometry, table
+
+
+class _BuildCache:
+    """
+    :func:`build`: the geometry and the table of a config, cached by value.
+
+    Like ``functools.lru_cache(maxsize=16)`` (``cache_info()``, ``cache_clear()``), and
+    :meth:`remember` takes a result built elsewhere (the controller node's build process,
+    :mod:`.build_process`), so that the next ``build`` of that config is a hit.
+    """
+
+    CacheInfo = collections.namedtuple('CacheInfo', 'hits misses maxsize currsize')
+
+    def __init__(self, maxsize: int):
+        self._maxsize = maxsize
+        self._entries: collections.OrderedDict = collections.OrderedDict()
+        self._lock = threading.Lock()
+        self._hits = self._misses = 0
+
+    def __call__(self, config: FisConfig) -> tuple[Geometry, Table]:
+        """
+        Build the geometry and the table of a structurally valid config; check the sign.
+
+        Cached by value (configs are frozen and hashable; tables are never modified), so
+        that ``validate()`` followed by ``MamdaniFis(config)`` builds once. Failures are not
+        cached.
+        """
+        with self._lock:
+            built = self._entries.get(config)
+            if built is not None:
+                self._entries.move_to_end(config)
+                self._hits += 1
+                return built
+            self._misses += 1
+        built = _build(config)
+        self.remember(config, built)
+        return built
+
+    def cached(self, config: FisConfig) -> bool:
+        """Return whether ``config`` has an entry (not counted as a hit or a miss)."""
+        with self._lock:
+            return config in self._entries
+
+    def remember(self, config: FisConfig, built: tuple[Geometry, Table]) -> None:
+        """Keep ``built`` (what :func:`build` returns for ``config``) as its entry."""
+        with self._lock:
+            self._entries[config] = built
+            self._entries.move_to_end(config)
+            while len(self._entries) > self._maxsize:
+                self._entries.popitem(last=False)
+
+    def cache_info(self) -> 'CacheInfo':
+        """Return hits, misses, maxsize and the current size, as lru_cache does."""
+        with self._lock:
+            return self.CacheInfo(self._hits, self._misses, self._maxsize, len(self._entries))
+
+    def cache_clear(self) -> None:
+        """Forget every entry and reset the counts."""
+        with self._lock:
+            self._entries.clear()
+            self._hits = self._misses = 0
+
+
+build = _BuildCache(maxsize=16)
 
 
 def check_sign(geometry: Geometry, table: Table) -> None:

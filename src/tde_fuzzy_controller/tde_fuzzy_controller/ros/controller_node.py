@@ -82,6 +82,7 @@ from tde_fuzzy_controller.ros.fis_parameters import (declare_fis_parameters, FIS
 from tde_fuzzy_controller.ros.parameters import build_settings, PARAMETERS, SCHEMA, Settings
 from tde_fuzzy_controller.core.supervisor import RUNNING, Supervisor, Verdict, WATCHDOG_PERIOD
 from tde_fuzzy_controller.core.trajectory import QuinticProfile
+from tde_fuzzy_controller.fuzzy.build_process import FisBuildProcess
 from tde_fuzzy_controller.ros.trajectory_action import action_type, TrajectoryActionServer
 
 __all__ = ['TdeFuzzyControllerNode', 'main']
@@ -101,6 +102,9 @@ class TdeFuzzyControllerNode(Node):
         declare_parameters(self, SCHEMA, PARAMETERS)
         declare_fis_parameters(self)
         self._settings: Settings = build_settings(self._values())  # raises on a bad YAML
+        # A changed FIS is built in a helper process (started at the first change).
+        self._fis_builder = FisBuildProcess() if \
+            self.get_parameter('fis_build_process').value else None
         action = action_type(self.get_parameter('action_type').value)   # raises if absent
         config = self._settings.config
         self._tde = TdeController(self._settings.setup)
@@ -215,6 +219,8 @@ class TdeFuzzyControllerNode(Node):
         close = getattr(self._settings.baseline, 'close', None)
         if close is not None:
             close()
+        if self._fis_builder is not None:
+            self._fis_builder.close()
         return super().destroy_node()
 
     # -- parameters -------------------------------------------------------------------------
@@ -236,7 +242,8 @@ class TdeFuzzyControllerNode(Node):
                 changed.update(file)
             # Only what changed is checked and rebuilt: this thread holds the interpreter
             # the control thread needs (README, Live tuning).
-            settings = build_settings(values, self._settings, changed)
+            settings = build_settings(values, self._settings, changed,
+                                      self._fis_builder and self._fis_builder.build)
         except (ValueError, TypeError, OSError) as err:
             return SetParametersResult(successful=False, reason=str(err))
         self._settings = settings  # one assignment; the control thread picks it up

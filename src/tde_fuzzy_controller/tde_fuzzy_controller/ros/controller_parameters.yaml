@@ -231,6 +231,13 @@ tde_fuzzy_controller:
     read_only: true
     validation:
       one_of<>: [[events, single_threaded]]
+  fis_build_process:
+    type: bool
+    default_value: true
+    description: 'Build the table of a changed FIS (5-20 ms of Python) in a helper process,
+      started at the first change, so that the parameter thread does not hold the
+      interpreter the control thread needs; false: in the parameter thread.'
+    read_only: true
   pid:
     p:
       type: double_array

@@ -11,7 +11,7 @@ rules apply to a params YAML, to ``ros2 param set`` and to the tests.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Iterable, Mapping
+from typing import Any, Callable, Iterable, Mapping
 
 from tde_ros_utils.parameter_schema import load_schema, ParameterSpec
 
@@ -23,6 +23,7 @@ from tde_fuzzy_controller.core.rest import RestConfig
 from tde_fuzzy_controller.core.supervisor import SupervisorConfig
 from tde_fuzzy_controller.core.trajectory import ProfileConfig
 from tde_fuzzy_controller.core.trajectory_goal import ToleranceDefaults
+from tde_fuzzy_controller.fuzzy.config import FisConfig
 from tde_fuzzy_controller.ros.fis_parameters import FIS_FILE, from_parameters
 
 __all__ = ['PARAMETERS', 'SCHEMA', 'Settings', 'build_settings', 'flatten_parameters']
@@ -105,7 +106,8 @@ def _baseline(config: ControllerConfig, values: Mapping[str, Any], previous):
 
 
 def build_settings(values: Mapping[str, Any], previous: Settings | None = None,
-                   changed: Iterable[str] | None = None) -> Settings:
+                   changed: Iterable[str] | None = None,
+                   build_fis: Callable[[FisConfig], None] | None = None) -> Settings:
     """
     Return validated settings from parameter values (the FIS tables are built here).
 
@@ -116,7 +118,11 @@ def build_settings(values: Mapping[str, Any], previous: Settings | None = None,
     again, and the FIS and the law's set-up of ``previous`` are reused when nothing they
     are built from changed, so that a change costs the parameter thread, which holds the
     interpreter the control thread needs, what it changes (README, Live tuning). None:
-    everything is checked and built. Raises ValueError naming the parameter that is wrong.
+    everything is checked and built. ``build_fis``: called with a new FIS config before it
+    is used, to build its table elsewhere (the node's
+    :class:`~tde_fuzzy_controller.fuzzy.build_process.FisBuildProcess`); if it fails, the
+    build here raises what it would have raised. Raises ValueError naming the parameter
+    that is wrong.
     """
     names = None if previous is None or changed is None else set(changed)
     if names is None:
@@ -130,6 +136,11 @@ def build_settings(values: Mapping[str, Any], previous: Settings | None = None,
     else:
         fis = from_parameters({k: v for k, v in values.items()
                                if k.startswith('fis.') and k != FIS_FILE})
+        if build_fis is not None:
+            try:
+                build_fis(fis)
+            except ValueError:
+                pass   # refused below, by the same build here, with the same message
     config = ControllerConfig(
         joints=tuple(values['joints']), law=values['law'], kp=_floats(values, 'kp'),
         kd=_floats(values, 'kd'), m_bar=_floats(values, 'm_bar'),
