@@ -2,7 +2,14 @@
 
 from glob import glob
 
-from setuptools import find_packages, setup
+from setuptools import Extension, find_packages, setup
+
+# The three-joint physics hot path in C (puma_sim_bridge/_fast3.c): its results must equal
+# the Python code's to the bit, so no fused multiply-add contraction and no fast-math
+# (the later flags override the interpreter's default CFLAGS).
+FAST3 = Extension('puma_sim_bridge._fast3', sources=['puma_sim_bridge/_fast3.c'],
+                  extra_compile_args=['-O2', '-ffp-contract=off', '-fno-fast-math'],
+                  libraries=['m'])
 
 package_name = 'puma_sim_bridge'
 
@@ -10,6 +17,7 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test']),
+    ext_modules=[FAST3],
     package_data={package_name: ['urdf/*.urdf', 'robots/*.yaml', 'simulator_parameters.yaml']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),

@@ -36,11 +36,14 @@ Joint position limits are treated in the same sweep as one-sided velocity bounds
 velocity would leave the bounds gets the limit reaction that puts it exactly on the bound.
 
 Everything here is plain Python floats (no numpy, no pybullet): on 3-vectors plain floats
-are several times faster than numpy.
+are several times faster than numpy.  The three-joint solve has a C twin, bit for bit the
+same (:mod:`puma_sim_bridge.native`), which a solver of three joints uses when it is built.
 """
 
 import math
 from typing import Optional, Sequence, Tuple, Union
+
+from puma_sim_bridge import native
 
 __all__ = ['FrictionSolver', 'kinetic_friction_level', 'sliding_speed']
 
@@ -179,12 +182,11 @@ class FrictionSolver:
     velocity_tolerance : float, optional
         Sweeps stop when no joint velocity changed by more than this, rad/s.
 
-    Attributes
-    ----------
-    last_sweeps : int
-        Gauss-Seidel sweeps used by the last :meth:`solve`.
-    last_converged : bool
-        Whether the last :meth:`solve` met the tolerance within ``max_sweeps``.
+    Notes
+    -----
+    With three joints and the C extension in use (:mod:`puma_sim_bridge.native`), the
+    solve, its warm start and the statistics are the extension's ``Solver3``, which computes
+    the same bits as :meth:`_solve3`.
 
     """
 
@@ -221,8 +223,25 @@ class FrictionSolver:
         self._tol = float(velocity_tolerance)
         self._f = [0.0] * n
         self._l = [0.0] * n
-        self.last_sweeps = 0
-        self.last_converged = True
+        self._sweeps = 0
+        self._converged = True
+        fast3 = native.fast3() if n == 3 else None
+        #: The extension's solver (the C path) or None (the Python path).
+        self.native = None if fast3 is None else fast3.Solver3(
+            fc, fs, vs, self._enabled, self._max_sweeps, self._tol)
+        if self.native is not None:
+            # The C solve in place of the Python one, for solve() and the hot path alike.
+            self._solve3 = self.solve3 = self.native.solve
+
+    @property
+    def last_sweeps(self) -> int:
+        """Return the Gauss-Seidel sweeps used by the last :meth:`solve`."""
+        return self._sweeps if self.native is None else self.native.last_sweeps
+
+    @property
+    def last_converged(self) -> bool:
+        """Return whether the last :meth:`solve` met the tolerance within ``max_sweeps``."""
+        return self._converged if self.native is None else self.native.last_converged
 
     @property
     def n(self) -> int:
@@ -239,8 +258,10 @@ class FrictionSolver:
         n = self._n
         self._f = [0.0] * n
         self._l = [0.0] * n
-        self.last_sweeps = 0
-        self.last_converged = True
+        self._sweeps = 0
+        self._converged = True
+        if self.native is not None:
+            self.native.reset()
 
     def solve(self, minv: Sequence[Sequence[float]], v_free: Sequence[float], dt: float,
               v_lower: Optional[Sequence[float]] = None,
@@ -373,8 +394,8 @@ class FrictionSolver:
                 break
         self._f = [f0, f1, f2]
         self._l = [l0, l1, l2]
-        self.last_sweeps = sweeps
-        self.last_converged = converged
+        self._sweeps = sweeps
+        self._converged = converged
         return (f0, f1, f2), (l0, l1, l2), (v0, v1, v2)
 
     #: The three-joint hot path without :meth:`solve`'s checks: ``minv`` a 3 x 3 nested
@@ -416,6 +437,6 @@ class FrictionSolver:
             if change <= tol:
                 converged = True
                 break
-        self.last_sweeps = sweeps
-        self.last_converged = converged
+        self._sweeps = sweeps
+        self._converged = converged
         return tuple(f), tuple(lim), tuple(v)

@@ -79,6 +79,10 @@ payload mass changes (PyBullet caches the inverse-dynamics tree used by
 ``calculateMassMatrix``/``calculateInverseDynamics`` and does not update it after
 ``changeDynamics``).  PyBullet clamps joint speeds at 100 rad/s, far above anything this
 arm reaches under its effort limits.
+
+The three-joint substep (rigid joints) and the three-joint friction solve run in C when the
+package's extension is built (:mod:`puma_sim_bridge.native`): the same PyBullet calls and
+the same arithmetic, bit for bit; the Python code here is the reference and the fallback.
 """
 
 import contextlib
@@ -119,7 +123,8 @@ with _quiet_stdout():
     import pybullet
     from pybullet_utils.bullet_client import BulletClient
 
-from puma_sim_bridge.actuator import Actuator  # noqa: E402 (after the quiet import)
+from puma_sim_bridge import native  # noqa: E402 (after the quiet import)
+from puma_sim_bridge.actuator import Actuator  # noqa: E402
 from puma_sim_bridge.friction import FrictionSolver  # noqa: E402
 
 __all__ = ['DEFAULT_URDF_PATH', 'JOINT_NAMES', 'PumaModel', 'RobotParams']
@@ -554,6 +559,14 @@ class PumaModel:
             dynamics = self._compliant3 if n == 3 else self._compliant_n
         else:
             dynamics = self._substep3 if n == 3 else self._substep_n
+        # The C twin of _substep3 (native.py) when the solver took the C path: bound to the
+        # PyBullet world by _build.
+        self._native = None
+        if not self._compliant and n == 3 and self._solver.native is not None:
+            self._native = native.fast3().Rigid3(self._solver.native, self._dt, self._armature,
+                                                 self._viscous, self._lower, self._upper)
+            self._native_step = self._native.step
+            dynamics = self._substep3_native
         self._theta = [0.0] * n
         self._theta_d = [0.0] * n
         self._actuator = None
@@ -651,6 +664,10 @@ class PumaModel:
         self._pb_motor = c.setJointMotorControlArray
         self._pb_step = c.stepSimulation
         self._pb_states = c.getJointStates
+        if self._native is not None:
+            self._native.bind(self._pb_mass_matrix, self._pb_inverse_dynamics, self._pb_motor,
+                              self._pb_step, self._pb_states, body, indices,
+                              pybullet.TORQUE_CONTROL)
 
     def _set_state(self, q: Sequence[float], qd: Sequence[float]) -> None:
         c = self._client
@@ -1000,6 +1017,13 @@ class PumaModel:
         self._last_tau = tuple(tau)
         self._last_friction = tuple((fv + np.array(f)).tolist())
         self._last_limit = tuple(lim)
+
+    def _substep3_native(self, t0: float, t1: float, t2: float) -> None:
+        """Do _substep3 in C (the extension's Rigid3): the same PyBullet calls, the same bits."""
+        self._q, self._qd, self._last_friction, self._last_limit = self._native_step(
+            self._q, self._qd, t0, t1, t2)
+        self._steps += 1
+        self._last_tau = (t0, t1, t2)
 
     def _substep3(self, t0: float, t1: float, t2: float) -> None:
         # Hot path: plain floats only (numpy on 3-vectors is several times slower).
