@@ -38,6 +38,10 @@ class Compensator(abc.ABC):
     def evaluate(self, s: np.ndarray, out: np.ndarray) -> np.ndarray:
         """Write c(s) into ``out``; return ``out``."""
 
+    def evaluate_list(self, s: np.ndarray, out: np.ndarray) -> list:
+        """Return c(s) as Python floats, the values :meth:`evaluate` writes (``out``: scratch)."""
+        return self.evaluate(s, out).tolist()
+
 
 class NoCompensator(Compensator):
     """c(s) = 0: plain time-delay control."""
@@ -49,6 +53,10 @@ class NoCompensator(Compensator):
         out.fill(0.0)
         return out
 
+    def evaluate_list(self, s: np.ndarray, out: np.ndarray) -> list:
+        """Return zeros."""
+        return [0.0] * len(s)
+
 
 class LinearCompensator(Compensator):
     """c(s) = s: TDE with ideal velocity feedback (TDE-IVF)."""
@@ -59,6 +67,10 @@ class LinearCompensator(Compensator):
         """Copy s."""
         out[:] = s
         return out
+
+    def evaluate_list(self, s: np.ndarray, out: np.ndarray) -> list:
+        """Return s."""
+        return s.tolist()
 
 
 class PowerCompensator(Compensator):
@@ -78,6 +90,20 @@ class PowerCompensator(Compensator):
         out *= self._tmp
         return out
 
+    def evaluate_list(self, s: np.ndarray, out: np.ndarray) -> list:
+        """
+        Return |s|^gamma sgn(s): np.power as :meth:`evaluate` calls it, abs and sign on floats.
+
+        abs() and np.abs both clear the sign bit; the sign below is np.sign's definition
+        (+0.0 for either zero, NaN kept), so the values are :meth:`evaluate`'s to the bit.
+        """
+        values = s.tolist()
+        power = self._tmp
+        power[:] = [abs(x) for x in values]
+        np.power(power, self._gamma, out=power)
+        return [(1.0 if x > 0.0 else -1.0 if x < 0.0 else 0.0 if x == 0.0 else x) * p
+                for x, p in zip(values, power.tolist())]
+
 
 class FuzzyCompensator(Compensator):
     """c(s) = fuzzy(s), the Mamdani FIS (TDE-Fuzzy)."""
@@ -90,6 +116,10 @@ class FuzzyCompensator(Compensator):
     def evaluate(self, s: np.ndarray, out: np.ndarray) -> np.ndarray:
         """Write fuzzy(s) per joint."""
         return self.fis.evaluate_into(s, out)
+
+    def evaluate_list(self, s: np.ndarray, out: np.ndarray) -> list:
+        """Return fuzzy(s) per joint."""
+        return self.fis.evaluate_list(s.tolist())
 
 
 def make_compensator(law: str, gamma=None, fis: MamdaniFis | None = None) -> Compensator:

@@ -34,7 +34,7 @@ from tde_fuzzy_controller.core.compensators import Compensator, make_compensator
 from tde_fuzzy_controller.core.config import BASELINES, ControllerConfig
 from tde_fuzzy_controller.core.rest import AT2_DEADBAND, BreakawayPull, RestConfig
 from tde_fuzzy_controller.fuzzy import MamdaniFis
-from tde_fuzzy_controller.core.signals import clip_ufunc, ControllerOutputs
+from tde_fuzzy_controller.core.signals import clip_ufunc, ControllerOutputs, floats
 
 __all__ = ['LawSetup', 'TdeController']
 
@@ -90,6 +90,10 @@ class LawSetup:
                      and self.compensator.law != 'tdc')
         self.pull_rate = rest.pull_rate * self.limits
         self.pull_cap = rest.pull_limit * self.limits
+        # What the step on floats (signals.SCALAR_JOINTS) reads, as lists, converted once.
+        arrays = (self.kp, self.kd, self.m_bar, self.m_bar_k, self.neg_limits, self.limits,
+                  self.deadband)
+        self.values = tuple(a.tolist() for a in arrays)
 
 
 class TdeController(ControllerOutputs):
@@ -164,6 +168,8 @@ class TdeController(ControllerOutputs):
             self._fade_from = self._active
             self._fade_elapsed = 0.0
             self._active = setup
+        if self._signals._scalar and dt > 0.0:
+            return self._step_values(setup, q, dt, q_d, dq_d, ddq_d)
         kp = setup.kp
         kd = setup.kd
         m_bar = setup.m_bar
@@ -195,18 +201,75 @@ class TdeController(ControllerOutputs):
         self._tau1[:] = self.effort
         return self.effort
 
-    def _compensate(self, setup: LawSetup, dt: float) -> None:
-        """Write Mbar K c(s) into ``self.compensator``, cross-faded after a setup change."""
-        setup.compensator.evaluate(self.s, self._c)
-        np.multiply(setup.m_bar_k, self._c, out=self.compensator)
-        old = self._fade_from
-        if old is None:
-            return
+    def _step_values(self, setup: LawSetup, q, dt: float, q_d, dq_d, ddq_d) -> np.ndarray:
+        """Do :meth:`step` on Python floats, ``dt`` > 0: the same operations, per joint."""
+        kp, kd, m_bar, m_bar_k, neg_limits, limits, deadband = setup.values
+        dq_d = floats(dq_d)
+        ddq_d = floats(ddq_d)
+        rest = None
+        if setup.rest.quiet:
+            rest = [v == 0.0 and a == 0.0 for v, a in zip(dq_d, ddq_d)]
+        e, de, dq, ddq_prev, _ = self._signals.update_values(
+            floats(q), dt, floats(q_d), dq_d, kp, kd,
+            self._excess.tolist() if setup.anti_windup else None, rest, deadband,
+            setup.rest.fade_time)
+        tde, injection = [], []
+        for t1, m, a, a_d, d, v, p, x in zip(self._tau1.tolist(), m_bar, ddq_prev, ddq_d, kd,
+                                             de, kp, e):
+            tde.append(t1 - m * a)
+            injection.append(m * (a_d + d * v + p * x))
+        # c(s) of the s just written (TDE-TSM's by numpy: np.power, np.sign).
+        c = setup.compensator.evaluate_list(self.s, self._c)
+        compensator = [k * c_i for k, c_i in zip(m_bar_k, c)]
+        alpha = self._fade_alpha(setup, dt)
+        if alpha is not None:
+            old = self._fade_from
+            c = old.compensator.evaluate_list(self.s, self._c_old)
+            compensator = [c_new * alpha + (c_old * k) * (1.0 - alpha) for c_new, c_old, k in
+                           zip(compensator, c, old.values[3])]
+        if setup.pull:
+            self._pull.apply_values(compensator, rest, e, dq, deadband, dt, setup.pull_rate,
+                                    setup.pull_cap, setup.rest.stuck_time)
+        unsaturated, effort, saturated, excess = [], [], [], []
+        for a, b, c, lo, hi in zip(tde, injection, compensator, neg_limits, limits):
+            u = a + b + c
+            # min(max()) is the clip ufunc here: NaN kept, and a tie returns an equal value
+            # (the limits are > 0, so no signed zero is at stake).
+            f = min(max(u, lo), hi)
+            unsaturated.append(u)
+            effort.append(f)
+            saturated.append(u != f)
+            excess.append(u - f)
+        self.tde[:] = tde
+        self.injection[:] = injection
+        self.compensator[:] = compensator
+        self.effort_unsaturated[:] = unsaturated
+        self.effort[:] = effort
+        self.saturated[:] = saturated
+        self._excess[:] = excess
+        # The TDE needs the torque that really acted, so it remembers the clipped one.
+        self._tau1[:] = effort
+        return self.effort
+
+    def _fade_alpha(self, setup: LawSetup, dt: float) -> float | None:
+        """Advance a cross-fade by ``dt``; return the new setup's weight, None if none."""
+        if self._fade_from is None:
+            return None
         self._fade_elapsed += dt
         alpha = self._fade_elapsed / setup.switch_time if setup.switch_time > 0.0 else 1.0
         if alpha >= 1.0:
             self._fade_from = None
+            return None
+        return alpha
+
+    def _compensate(self, setup: LawSetup, dt: float) -> None:
+        """Write Mbar K c(s) into ``self.compensator``, cross-faded after a setup change."""
+        setup.compensator.evaluate(self.s, self._c)
+        np.multiply(setup.m_bar_k, self._c, out=self.compensator)
+        alpha = self._fade_alpha(setup, dt)
+        if alpha is None:
             return
+        old = self._fade_from
         old.compensator.evaluate(self.s, self._c_old)
         self._c_old *= old.m_bar_k
         self.compensator *= alpha

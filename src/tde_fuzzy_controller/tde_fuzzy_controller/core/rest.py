@@ -123,6 +123,7 @@ class BreakawayPull:
         self._active = np.zeros(n, dtype=bool)
         self._toward = np.zeros(n)
         self._sign = np.zeros(n)
+        self._clear = True                         # no rest remembered (apply_values)
 
     @property
     def added(self) -> np.ndarray:
@@ -135,11 +136,13 @@ class BreakawayPull:
         self._added[:] = 0.0
         self._pulled[:] = False
         self._spent[:] = False
+        self._clear = True
 
     def apply(self, compensator: np.ndarray, at_rest: np.ndarray, e: np.ndarray,
               dq: np.ndarray, deadband: np.ndarray, dt: float, rate: np.ndarray,
               cap: np.ndarray, stuck_time: float) -> None:
         """Raise ``compensator`` (N m, in place) where the pull acts, after a step."""
+        self._clear = False
         moved = dq != 0.0
         idle = ~at_rest
         self._still += dt
@@ -153,8 +156,54 @@ class BreakawayPull:
         active &= at_rest
         active &= ~self._spent
         active &= self._still >= stuck_time
-        if not active.any():
+        if active.any():
+            self._lift(compensator, e, dt, rate, cap)
+
+    def apply_values(self, compensator: list, at_rest: list, e: list, dq: list,
+                     deadband: list, dt: float, rate: np.ndarray, cap: np.ndarray,
+                     stuck_time: float) -> None:
+        """
+        Do :meth:`apply` on lists of floats (``compensator`` in place): the step on floats.
+
+        The bookkeeping joint by joint, the same operations; the lift itself, rare, is the
+        numpy one (np.sign, np.maximum), on arrays.
+        """
+        if not any(at_rest):   # every joint idle: its rest is forgotten (as reset does)
+            if not self._clear:
+                self.reset()
             return
+        self._clear = False
+        still = self._still.tolist()
+        added = self._added.tolist()
+        pulled = self._pulled.tolist()
+        spent = self._spent.tolist()
+        active = [False] * len(still)
+        changed = False   # a flag or the added torque changed (else not written back)
+        for i, (rest, moved) in enumerate(zip(at_rest, [v != 0.0 for v in dq])):
+            if not rest:
+                changed = changed or pulled[i] or spent[i] or added[i] != 0.0
+                still[i] = added[i] = 0.0
+                pulled[i] = spent[i] = False
+                continue
+            still[i] = 0.0 if moved else still[i] + dt
+            if pulled[i] and moved and not spent[i]:
+                spent[i] = changed = True
+            active[i] = abs(e[i]) > deadband[i] and not spent[i] and still[i] >= stuck_time
+        self._still[:] = still
+        if changed:
+            self._added[:] = added
+            self._pulled[:] = pulled
+            self._spent[:] = spent
+        if any(active):
+            self._active[:] = active
+            out = np.array(compensator)
+            self._lift(out, np.array(e), dt, rate, cap)
+            compensator[:] = out.tolist()
+
+    def _lift(self, compensator: np.ndarray, e: np.ndarray, dt: float, rate: np.ndarray,
+              cap: np.ndarray) -> None:
+        """Raise ``compensator`` where ``self._active``; count the torque added."""
+        active = self._active
         np.sign(e, out=self._sign)
         np.multiply(self._sign, compensator, out=self._toward)
         lift = np.minimum(np.maximum(rate * dt - self._toward, 0.0), cap - self._added)

@@ -19,7 +19,29 @@ try:
 except ImportError:   # numpy 1.x
     from numpy.core.umath import clip as clip_ufunc
 
-__all__ = ['ControllerOutputs', 'MeasuredSignals', 'clip_ufunc']
+__all__ = ['ControllerOutputs', 'MeasuredSignals', 'SCALAR_JOINTS', 'clip_ufunc', 'floats']
+
+#: Up to this many joints (the paper's arm) the per-step signals, the TDE law and the
+#: breakaway pull run on plain Python floats: on 3 values a numpy call costs ~0.5-1 us and a
+#: float operation ~0.03 us, so the step takes about half the time (measured). Above it,
+#: the numpy path (the 7-joint presets). Both paths do the same IEEE operations (+ - * /,
+#: comparisons; math.exp as before) in the same order, so their results are the same to
+#: the bit; what could differ (np.sign, np.power, np.maximum's signed zeros) stays numpy
+#: on both. test_bit_identical.py checks whole runs against the code before the split.
+SCALAR_JOINTS = 3
+
+
+def floats(x) -> list:
+    """Return ``x`` (an array or a sequence, one value per joint) as Python floats."""
+    if type(x) is np.ndarray and x.dtype == np.float64:
+        return x.tolist()
+    return np.asarray(x, dtype=float).tolist()
+
+
+def per_joint(x, n: int) -> list:
+    """Return ``x`` (one value, or one per joint) as ``n`` Python floats, as numpy broadcasts."""
+    a = np.asarray(x, dtype=float)
+    return a.tolist() if a.ndim else [float(a)] * n
 
 
 class MeasuredSignals:
@@ -46,6 +68,7 @@ class MeasuredSignals:
     """
 
     def __init__(self, n: int):
+        self._scalar = n <= SCALAR_JOINTS   # update on floats (see SCALAR_JOINTS)
         self._q1 = np.zeros(n)       # q at t - L
         self._q2 = np.zeros(n)       # q at t - 2L
         self._dt1 = 0.0              # interval between t - 2L and t - L, s
@@ -119,6 +142,13 @@ class MeasuredSignals:
         reference is at rest; those joints are shaped with ``deadband`` (rad, per joint)
         and ``fade_time`` (s; 0: no memory at all) as the class describes.
         """
+        if self._scalar and dt > 0.0:   # dt > 0: no division by zero on floats
+            n = len(self.e)
+            self.update_values(floats(q), dt, floats(q_d), floats(dq_d), per_joint(kp, n),
+                               per_joint(kd, n), None if excess is None else floats(excess),
+                               None if at_rest is None else at_rest.tolist(),
+                               per_joint(deadband, n), fade_time)
+            return
         dt1 = self._dt1 if self._dt1 > 0.0 else dt
         np.subtract(q, self._q1, out=self.dq)
         self.dq /= dt
@@ -155,6 +185,80 @@ class MeasuredSignals:
         self._dt1 = dt
         self._e1[:] = es
         self._rest[:] = rest
+
+    def update_values(self, q: list, dt: float, q_d: list, dq_d: list, kp: list, kd: list,
+                      excess: list | None, at_rest: list | None, deadband: list,
+                      fade_time: float) -> tuple[list, list, list, list, list]:
+        """
+        Do :meth:`update` on lists of floats, ``dt`` > 0 (up to :data:`SCALAR_JOINTS` joints).
+
+        The same operations, joint by joint, as the numpy path of :meth:`update` and
+        :meth:`_at_rest`. Returns e, de, dq, ddq_prev and s as lists (the arrays are written
+        too).
+        """
+        n = len(q)
+        dt1 = self._dt1 if self._dt1 > 0.0 else dt
+        q1 = self._q1.tolist()
+        acc = 2.0 / (dt + dt1)
+        dq, ddq, e, de = [], [], [], []   # one loop: a list comprehension each costs more
+        for x, x1, x2, x_d, v_d in zip(q, q1, self._q2.tolist(), q_d, dq_d):
+            v = (x - x1) / dt
+            dq.append(v)
+            ddq.append((v - (x1 - x2) / dt1) * acc)
+            e.append(x_d - x)
+            de.append(v_d - v)
+        rest = [False] * n if at_rest is None else at_rest
+        was = self._rest.tolist()
+        e_int = self._e_int.tolist()
+        e0 = self._e0.tolist()
+        de0 = self._de0.tolist()
+        es = e
+        if any(rest) or any(was):
+            es = list(e)
+            fade = None
+            if not self._fresh:
+                fade = math.exp(-dt / fade_time) if fade_time > 0.0 else 0.0
+            for i in range(n):
+                if fade is not None and rest[i] and was[i]:
+                    e_int[i] *= fade
+                    e0[i] *= fade
+                    de0[i] *= fade
+                hidden = e[i] * float(abs(e[i]) <= deadband[i])   # as e * mask in numpy
+                if rest[i]:
+                    es[i] -= hidden
+                    if not was[i]:
+                        e0[i] -= hidden
+                elif was[i]:
+                    e0[i] += hidden
+        anchored = es is not e   # e(0), de(0) changed (at rest, or fresh)
+        if self._fresh:
+            e0 = list(es)
+            de0 = list(de)
+            self._fresh = False
+            anchored = True
+        else:
+            half = 0.5 * dt   # inc = (e + e1) * (0.5 dt), as the numpy path
+            for i, (x, x1) in enumerate(zip(es, self._e1.tolist())):
+                if excess is None or excess[i] * e[i] <= 0.0:
+                    e_int[i] += (x + x1) * half
+        s = [v - v0 + d * (x - x0) + p * i_e
+             for v, v0, d, x, x0, p, i_e in zip(de, de0, kd, es, e0, kp, e_int)]
+        self.dq[:] = dq
+        self.ddq_prev[:] = ddq
+        self.e[:] = e
+        self.de[:] = de
+        self.s[:] = s
+        self._e_int[:] = e_int
+        if anchored:
+            self._e0[:] = e0
+            self._de0[:] = de0
+        self._q1, self._q2 = self._q2, self._q1   # q(t - 2L) <- q(t - L) without a copy
+        self._q1[:] = q
+        self._dt1 = dt
+        self._e1[:] = es
+        if rest != was:
+            self._rest[:] = rest
+        return e, de, dq, ddq, s
 
     def _at_rest(self, rest: np.ndarray, deadband, dt: float, fade_time: float) -> None:
         """Fade the memory of s, apply the dead zone, re-anchor where the rest begins or ends."""

@@ -97,6 +97,7 @@ class QuinticProfile:
         config.validate()
         self.start_ns = int(start_ns)
         self._start = np.array(start, dtype=float)
+        self._start_values = self._start.tolist()
         self._targets = [math.radians(x) for x in config.targets_deg]
         self._move = float(config.move_duration)
         self.duration = config.duration
@@ -114,7 +115,8 @@ class QuinticProfile:
         if k % 2 == 1:  # on the way back
             p, dp, ddp = 1.0 - p, -dp, -ddp
         scale_v = amplitude / self._move
-        q[:] = self._start + amplitude * p
+        shift = amplitude * p   # start + shift on floats: numpy's sum, without a temporary
+        q[:] = [x + shift for x in self._start_values]
         qd[:] = scale_v * dp
         qdd[:] = scale_v / self._move * ddp
 

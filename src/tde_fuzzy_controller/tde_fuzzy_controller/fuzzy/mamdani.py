@@ -158,6 +158,10 @@ class MamdaniFis:
             i += 1
         return out
 
+    def evaluate_list(self, s: list) -> list:
+        """Return fuzzy(s_i) for a list of raw inputs (Python floats), as a list."""
+        return list(map(self._fuzzy, s))
+
     def evaluate_array(self, x) -> np.ndarray:
         """Return fuzzy(x) for raw inputs of any shape (vectorised, allocates)."""
         return self._table.eval_array(np.asarray(x, dtype=float) / self._geometry.scale)
