@@ -204,7 +204,10 @@ def test_every_case_is_recorded():
     assert set(CASES) == set(EXPECTED)
 
 
-@pytest.mark.parametrize('name', list(EXPECTED))
+@pytest.mark.parametrize('name', [
+    # The presets are found through the ament index: the node tier.
+    pytest.param(name, marks=pytest.mark.node) if name.startswith('iiwa/') else name
+    for name in EXPECTED])
 def test_a_run_gives_the_bits_of_the_numpy_only_step(name):
     assert CASES[name]() == EXPECTED[name]
 

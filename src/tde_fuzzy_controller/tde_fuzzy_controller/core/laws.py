@@ -218,7 +218,7 @@ class TdeController(ControllerOutputs):
                                              de, kp, e):
             tde.append(t1 - m * a)
             injection.append(m * (a_d + d * v + p * x))
-        # c(s) of the s just written (TDE-TSM's by numpy: np.power, np.sign).
+        # c(s) of the s just written (TDE-TSM's power by numpy, as the numpy path).
         c = setup.compensator.evaluate_list(self.s, self._c)
         compensator = [k * c_i for k, c_i in zip(m_bar_k, c)]
         alpha = self._fade_alpha(setup, dt)
