@@ -26,8 +26,10 @@ __all__ = ['ControllerOutputs', 'MeasuredSignals', 'SCALAR_JOINTS', 'clip_ufunc'
 #: float operation ~0.03 us, so the step takes about half the time (measured). Above it,
 #: the numpy path (the 7-joint presets). Both paths do the same IEEE operations (+ - * /,
 #: comparisons; math.exp as before) in the same order, so their results are the same to
-#: the bit; what could differ (np.sign, np.power, np.maximum's signed zeros) stays numpy
-#: on both. test_bit_identical.py checks whole runs against the code before the split.
+#: the bit; what could differ stays numpy on both: np.power (SIMD, not libm's pow) and the
+#: pull's lift (np.maximum's signed zeros). Only abs and sign (TDE-TSM) are written on
+#: floats, by np.abs's and np.sign's definitions. tde_experiments' test_bit_identical.py
+#: checks whole runs against the code before the split, and the two paths against each other.
 SCALAR_JOINTS = 3
 
 
