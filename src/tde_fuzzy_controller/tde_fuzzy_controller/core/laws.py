@@ -120,12 +120,15 @@ class TdeController(ControllerOutputs):
         self._active = setup         # the setup the last step used
         self._fade_from: LawSetup | None = None
         self._fade_elapsed = 0.0
-        self._tau1 = np.zeros(n)     # torque commanded at t - L
+        # The torque commanded at t - L and effort_unsaturated - effort of the last step, N m
+        # (the rows of one array: the step on floats writes them in one call).
+        self._memory = np.zeros((2, n))
+        self._memory_flat = self._memory.reshape(-1)
+        self._tau1, self._excess = self._memory
         # dq, ddq(t-L) (eq. 18), e, de, s and the torque parts: the common output arrays.
         ControllerOutputs.__init__(self, n)
         self._c = np.zeros(n)
         self._c_old = np.zeros(n)
-        self._excess = np.zeros(n)   # effort_unsaturated - effort of the last step, N m
         self._at_rest = np.zeros(n, dtype=bool)   # reference at rest at this step
         self._still = np.zeros(n, dtype=bool)
         self._pull = BreakawayPull(n)
@@ -209,13 +212,12 @@ class TdeController(ControllerOutputs):
         rest = None
         if setup.rest.quiet:
             rest = [v == 0.0 and a == 0.0 for v, a in zip(dq_d, ddq_d)]
+        tau1, excess = self._memory.tolist()
         e, de, dq, ddq_prev, _ = self._signals.update_values(
-            floats(q), dt, floats(q_d), dq_d, kp, kd,
-            self._excess.tolist() if setup.anti_windup else None, rest, deadband,
-            setup.rest.fade_time)
+            floats(q), dt, floats(q_d), dq_d, kp, kd, excess if setup.anti_windup else None,
+            rest, deadband, setup.rest.fade_time)
         tde, injection = [], []
-        for t1, m, a, a_d, d, v, p, x in zip(self._tau1.tolist(), m_bar, ddq_prev, ddq_d, kd,
-                                             de, kp, e):
+        for t1, m, a, a_d, d, v, p, x in zip(tau1, m_bar, ddq_prev, ddq_d, kd, de, kp, e):
             tde.append(t1 - m * a)
             injection.append(m * (a_d + d * v + p * x))
         # c(s) of the s just written (TDE-TSM's power by numpy, as the numpy path).
@@ -240,15 +242,10 @@ class TdeController(ControllerOutputs):
             effort.append(f)
             saturated.append(u != f)
             excess.append(u - f)
-        self.tde[:] = tde
-        self.injection[:] = injection
-        self.compensator[:] = compensator
-        self.effort_unsaturated[:] = unsaturated
-        self.effort[:] = effort
+        self._parts_flat[:] = tde + injection + compensator + unsaturated + effort
         self.saturated[:] = saturated
-        self._excess[:] = excess
         # The TDE needs the torque that really acted, so it remembers the clipped one.
-        self._tau1[:] = effort
+        self._memory_flat[:] = effort + excess   # tau(t - L), excess
         return self.effort
 
     def _fade_alpha(self, setup: LawSetup, dt: float) -> float | None:

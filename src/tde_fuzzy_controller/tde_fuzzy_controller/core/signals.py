@@ -71,13 +71,13 @@ class MeasuredSignals:
 
     def __init__(self, n: int):
         self._scalar = n <= SCALAR_JOINTS   # update on floats (see SCALAR_JOINTS)
-        self._q1 = np.zeros(n)       # q at t - L
-        self._q2 = np.zeros(n)       # q at t - 2L
+        # The state and the outputs are the rows of two arrays, which the update on floats
+        # reads and writes in one call each (the numpy path works on the rows).
+        self._state = np.zeros((6, n))
+        self._state_flat = self._state.reshape(-1)
+        # q at t - L, q at t - 2L, e(0), de(0), the integral of e (rad s), e at t - L
+        self._q1, self._q2, self._e0, self._de0, self._e_int, self._e1 = self._state
         self._dt1 = 0.0              # interval between t - 2L and t - L, s
-        self._e0 = np.zeros(n)
-        self._de0 = np.zeros(n)
-        self._e_int = np.zeros(n)    # integral of e, rad s
-        self._e1 = np.zeros(n)       # e at t - L
         self._tmp = np.zeros(n)
         self._inc = np.zeros(n)      # trapezoid increment of the integral
         self._integrate = np.ones(n, dtype=bool)
@@ -87,11 +87,9 @@ class MeasuredSignals:
         self._never = np.zeros(n, dtype=bool)    # at_rest None: no joint at rest
         self._mask = np.zeros(n, dtype=bool)     # scratch
         self._fresh = True
-        self.e = np.zeros(n)
-        self.de = np.zeros(n)
-        self.dq = np.zeros(n)
-        self.ddq_prev = np.zeros(n)
-        self.s = np.zeros(n)
+        self._outputs = np.zeros((5, n))
+        self._outputs_flat = self._outputs.reshape(-1)
+        self.e, self.de, self.dq, self.ddq_prev, self.s = self._outputs
 
     @property
     def integral(self) -> np.ndarray:
@@ -200,10 +198,10 @@ class MeasuredSignals:
         """
         n = len(q)
         dt1 = self._dt1 if self._dt1 > 0.0 else dt
-        q1 = self._q1.tolist()
+        q1, q2, e0, de0, e_int, e1 = self._state.tolist()
         acc = 2.0 / (dt + dt1)
         dq, ddq, e, de = [], [], [], []   # one loop: a list comprehension each costs more
-        for x, x1, x2, x_d, v_d in zip(q, q1, self._q2.tolist(), q_d, dq_d):
+        for x, x1, x2, x_d, v_d in zip(q, q1, q2, q_d, dq_d):
             v = (x - x1) / dt
             dq.append(v)
             ddq.append((v - (x1 - x2) / dt1) * acc)
@@ -211,9 +209,6 @@ class MeasuredSignals:
             de.append(v_d - v)
         rest = [False] * n if at_rest is None else at_rest
         was = self._rest.tolist()
-        e_int = self._e_int.tolist()
-        e0 = self._e0.tolist()
-        de0 = self._de0.tolist()
         es = e
         if any(rest) or any(was):
             es = list(e)
@@ -232,32 +227,20 @@ class MeasuredSignals:
                         e0[i] -= hidden
                 elif was[i]:
                     e0[i] += hidden
-        anchored = es is not e   # e(0), de(0) changed (at rest, or fresh)
         if self._fresh:
             e0 = list(es)
             de0 = list(de)
             self._fresh = False
-            anchored = True
         else:
             half = 0.5 * dt   # inc = (e + e1) * (0.5 dt), as the numpy path
-            for i, (x, x1) in enumerate(zip(es, self._e1.tolist())):
+            for i, (x, x1) in enumerate(zip(es, e1)):
                 if excess is None or excess[i] * e[i] <= 0.0:
                     e_int[i] += (x + x1) * half
         s = [v - v0 + d * (x - x0) + p * i_e
              for v, v0, d, x, x0, p, i_e in zip(de, de0, kd, es, e0, kp, e_int)]
-        self.dq[:] = dq
-        self.ddq_prev[:] = ddq
-        self.e[:] = e
-        self.de[:] = de
-        self.s[:] = s
-        self._e_int[:] = e_int
-        if anchored:
-            self._e0[:] = e0
-            self._de0[:] = de0
-        self._q1, self._q2 = self._q2, self._q1   # q(t - 2L) <- q(t - L) without a copy
-        self._q1[:] = q
+        self._outputs_flat[:] = e + de + dq + ddq + s   # the rows' order
+        self._state_flat[:] = q + q1 + e0 + de0 + e_int + es   # q1 <- q, q2 <- q1, ...
         self._dt1 = dt
-        self._e1[:] = es
         if rest != was:
             self._rest[:] = rest
         return e, de, dq, ddq, s
@@ -303,9 +286,9 @@ class ControllerOutputs:
         self.dq = self._signals.dq
         self.ddq_prev = self._signals.ddq_prev
         self.s = self._signals.s
-        self.tde = np.zeros(n)
-        self.injection = np.zeros(n)
-        self.compensator = np.zeros(n)
-        self.effort_unsaturated = np.zeros(n)
-        self.effort = np.zeros(n)
+        # The rows of one array, written in one call by the TDE step on floats.
+        self._parts = np.zeros((5, n))
+        self._parts_flat = self._parts.reshape(-1)
+        self.tde, self.injection, self.compensator, self.effort_unsaturated, self.effort = \
+            self._parts
         self.saturated = np.zeros(n, dtype=bool)
