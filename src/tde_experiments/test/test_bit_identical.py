@@ -7,8 +7,8 @@ by ``make demo`` to the last digit). The hashes below are the SHA-256 of the run
 computed by :func:`_digest`, recorded with the code of commit cf56870 (before the split: the
 numpy step for every n) on this project's machine (numpy 2.4.6, x86-64, AVX-512): with that
 commit's tde_fuzzy_controller first on PYTHONPATH, ``python -c 'import test_bit_identical as
-t; t.record()'`` in this directory printed them. They cover the paper's protocol for every law (the paper's s at rest, anti-windup on)
-and variants that saturate; the hold reference with two moves (the quiet hold; TDE-Fuzzy's
+t; t.record()'`` in this directory printed them. They cover the paper's protocol for every
+law (the paper's s at rest, anti-windup on) and variants that saturate; the hold reference with two moves (the quiet hold; TDE-Fuzzy's
 run breaks away with the pull: 193 steps with a lift), with anti-windup off and saturating,
 and without the quiet hold; the 7-joint iiwa (the numpy path); and open-loop streams that
 switch the law every 150 steps (cross-fades), at rest and moving, saturating, for 3 and 7
