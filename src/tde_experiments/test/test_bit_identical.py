@@ -1,16 +1,17 @@
 """
-Whole runs give the same bits as the code before the step on floats (signals.SCALAR_JOINTS).
+Whole runs give the bits of the code before the step on floats (signals.SCALAR_JOINTS).
 
-The control step of up to 3 joints runs on Python floats, that of more joints on numpy; both
-must give what the numpy-only step gave, to the last bit (the README's tables are reproduced
-by ``make demo`` to the last digit). The hashes below are the SHA-256 of the runs' arrays as
-computed by :func:`_digest`, recorded with the code of commit cf56870 (before the split: the
-numpy step for every n) on this project's machine (numpy 2.4.6, x86-64, AVX-512): with that
-commit's tde_fuzzy_controller first on PYTHONPATH, ``python -c 'import test_bit_identical as
-t; t.record()'`` in this directory printed them. They cover the paper's protocol for every
-law (the paper's s at rest, anti-windup on) and variants that saturate; the hold reference with two moves (the quiet hold; TDE-Fuzzy's
-run breaks away with the pull: 193 steps with a lift), with anti-windup off and saturating,
-and without the quiet hold; the 7-joint iiwa (the numpy path); and open-loop streams that
+The control step of up to 3 joints runs on Python floats, that of more joints on numpy;
+both must give what the numpy-only step gave, to the last bit (the README's tables are
+reproduced by ``make demo`` to the last digit). The hashes below are the SHA-256 of the
+runs' arrays as computed by :func:`_digest`, recorded with the code of commit cf56870
+(before the split: the numpy step for every n) on this project's machine (numpy 2.4.6,
+x86-64, AVX-512): with that commit's tde_fuzzy_controller first on PYTHONPATH, ``python -c
+'import test_bit_identical as t; t.record()'`` in this directory printed them. They cover
+the paper's protocol for every law (the paper's s at rest, anti-windup on) and variants
+that saturate; the hold reference with two moves (the quiet hold; TDE-Fuzzy's run breaks
+away with the pull: 193 steps with a lift), with anti-windup off and saturating, and
+without the quiet hold; the 7-joint iiwa (the numpy path); and open-loop streams that
 switch the law every 150 steps (cross-fades), at rest and moving, saturating, for 3 and 7
 joints with the quiet hold and anti-windup on and off. A second test compares the two paths
 with each other on random streams, bit for bit (signed zeros included).
