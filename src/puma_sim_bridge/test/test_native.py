@@ -22,8 +22,8 @@ from puma_sim_bridge import native
 from puma_sim_bridge.friction import FrictionSolver
 from puma_sim_bridge.model import PumaModel, RobotParams
 
-needs_extension = pytest.mark.skipif(native.extension is None,
-                                     reason='the extension is not built (the unit tier)')
+#: The comparisons need the colcon build (the extension): the node tier, not the unit tier.
+needs_extension = pytest.mark.node
 
 
 def _hex(values):

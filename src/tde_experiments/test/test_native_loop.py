@@ -3,8 +3,8 @@ The simulator's C hot path gives the closed loop's every bit (puma_sim_bridge.na
 
 Whole runs of the paper's protocol in process, once with the extension and once with the
 pure-Python code, must be equal array for array: the README's tables are reproduced to the
-last digit.  The unit tier runs the sources without a build (no extension): skipped there;
-puma_sim_bridge's test_native.py checks that the build has it.
+last digit.  The unit tier runs the sources without a build (no extension), so this module
+is of the node tier; puma_sim_bridge's test_native.py checks that the build has it.
 """
 
 import dataclasses
@@ -18,8 +18,8 @@ from puma_sim_bridge import native
 from puma_sim_bridge.model import RobotParams
 from tde_experiments.in_process import run_protocol
 
-pytestmark = pytest.mark.skipif(native.extension is None,
-                                reason='the extension is not built (the unit tier)')
+# The comparison needs the colcon build (the extension): the node tier, not the unit tier.
+pytestmark = pytest.mark.node
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config' / 'experiment.yaml'
 
