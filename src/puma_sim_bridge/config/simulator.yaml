@@ -13,6 +13,7 @@ puma_sim:
     friction_enabled: true    # false removes Coulomb/stiction (viscous stays)
     command_timeout: 0.01          # s, realtime: older command -> zero torque
     lockstep_resend_timeout: 1.0   # s, lockstep: re-send the state if no command came
+    lockstep_first_resend_timeout: 1.0   # s, the same for state 0 (a start-up loss)
     hold_at_start: true            # brake holds the arm until the first command
     autostart: true                # false: wait for a call of /puma_sim/start
     executor: events               # events (measured fastest) | single_threaded

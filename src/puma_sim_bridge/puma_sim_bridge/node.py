@@ -136,6 +136,7 @@ class PumaSimNode(Node):
         #: When to step, publish, pause, reset: the node only carries out its answers.
         self.stepper = Stepper(n, round(self._period * 1e9), lockstep=self._mode == 'lockstep',
                                resend_timeout=self._resend_timeout,
+                               first_resend_timeout=float(p['lockstep_first_resend_timeout']),
                                command_timeout=self._command_timeout,
                                hold_at_start=self._hold_at_start, pause_at=p['pause_at'])
         self._model.reset(self._initial)

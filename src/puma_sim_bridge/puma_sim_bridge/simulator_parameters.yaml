@@ -255,6 +255,16 @@ puma_sim:
     default_value: 1.0
     description: 'lockstep: re-send the state after this much wall time, s, without a command.'
     read_only: true
+  lockstep_first_resend_timeout:
+    type: double
+    default_value: 1.0
+    description: 'lockstep: the same for the first state, before any command has stepped (the
+      shorter of the two applies): at start-up the controller''s first command can be lost,
+      when its command writer has not yet matched our reader (DDS matches each side on its
+      own), and the controller answers a re-sent state with the same command.'
+    read_only: true
+    validation:
+      gt<>: [0.0]
   hold_at_start:
     type: bool
     default_value: true

@@ -85,7 +85,10 @@ class Stepper:
     Step index, pause, pending reset and brake of the simulator; see the module docstring.
 
     ``period_ns`` is the control period, ns of simulated time; ``resend_timeout`` and
-    ``command_timeout`` are wall times, s; ``pause_at`` is the initial ``pause_at``, s (0:
+    ``command_timeout`` are wall times, s; ``first_resend_timeout`` (s, None: the same) is
+    the re-send timeout of state 0 before any command has stepped, the shorter of the two
+    applying (at start-up a command can be lost while discovery is not complete both ways);
+    ``pause_at`` is the initial ``pause_at``, s (0:
     never; ValueError as for :meth:`set_pause_at`). Wall times passed in (``now``) are
     steady ns, e.g. ``time.monotonic_ns()``.
 
@@ -96,7 +99,8 @@ class Stepper:
 
     def __init__(self, n_joints: int, period_ns: int, *, lockstep: bool = True,
                  resend_timeout: float = 1.0, command_timeout: float = 0.01,
-                 hold_at_start: bool = True, pause_at: Any = 0.0):
+                 hold_at_start: bool = True, pause_at: Any = 0.0,
+                 first_resend_timeout: float | None = None):
         if not (isinstance(period_ns, int) and period_ns > 0):
             raise ValueError(f'period_ns = {period_ns!r}: must be an integer > 0')
         self.n_joints = int(n_joints)
@@ -104,6 +108,10 @@ class Stepper:
         self.lockstep = bool(lockstep)
         self.hold_at_start = bool(hold_at_start)
         self._resend_ns = _seconds_to_ns(resend_timeout)
+        # State 0 before any command: a start-up loss (discovery), not a stall; the shorter
+        # of the two timeouts applies.
+        self._first_resend_ns = self._resend_ns if first_resend_timeout is None else \
+            min(self._resend_ns, _seconds_to_ns(first_resend_timeout))
         self._command_ns = _seconds_to_ns(command_timeout)
         self.k = 0
         self.held = self.hold_at_start  # the brake holds the arm (until the first command)
@@ -204,7 +212,8 @@ class Stepper:
                 return Do.NOTHING
             self._last_command = now
             return self.boundary()
-        if self._last_command is not None and now - self._last_command <= self._resend_ns:
+        timeout = self._first_resend_ns if self.k == 0 else self._resend_ns
+        if self._last_command is not None and now - self._last_command <= timeout:
             return Do.NOTHING
         self._last_command = now
         if self._pending_reset is not None:

@@ -123,6 +123,21 @@ def test_an_infinite_resend_timeout_never_resends():
     assert s.watch(T0 + 10 ** 6 * S, ready=True) == Do.NOTHING
 
 
+def test_the_first_state_is_re_sent_sooner_then_the_long_timeout_applies():
+    # A run without loss waits long before a re-send, but the first command can be lost at
+    # start-up (the controller's writer not matched yet): state 0 goes out again after 1 s.
+    s = started(resend_timeout=60.0, first_resend_timeout=1.0)
+    assert s.watch(T0 + S, ready=True) == Do.NOTHING
+    assert s.watch(T0 + S + 1, ready=True) == Do.RESEND and s.k == 0
+    assert s.command(T0 + S + 2) == Do.STEP and s.boundary() == Do.PUBLISH
+    assert s.command(T0 + S + 3) == Do.IGNORE   # the answer to the copy
+    assert s.watch(T0 + 30 * S, ready=True) == Do.NOTHING    # state 1: the long timeout
+    assert s.watch(T0 + 62 * S, ready=True) == Do.RESEND and s.k == 1
+    # Never later than the regular timeout.
+    assert started(resend_timeout=0.5, first_resend_timeout=1.0).watch(
+        T0 + S // 2 + 1, ready=True) == Do.RESEND
+
+
 # -- pause -----------------------------------------------------------------------------------
 
 @pytest.mark.parametrize('pause_at, k', [(0.006, 3), (0.005, 3), (0.006000001, 4),

@@ -242,7 +242,10 @@ class ClosedLoop:
                 # differs from the same run without the stall (a TDC run then erred by 18
                 # deg instead of 0.077). The watchdog (state_timeout) still catches a real
                 # hang, the harness's wall_timeout the rest; a run that needs the re-send
-                # (a controller restarted) sets lockstep_resend_timeout itself.
+                # (a controller restarted) sets lockstep_resend_timeout itself. The one loss
+                # there is: the first command, sent before the controller's writer has
+                # matched the simulator's reader; state 0 is re-sent after
+                # lockstep_first_resend_timeout (1 s) and answered with the same command.
                 sim_overrides.setdefault('lockstep_resend_timeout', NO_LOSS_RESEND_TIMEOUT)
         # The computed-torque baseline gets the simulated arm as its model.
         # The experiments follow the paper's protocol (the controller's default is hold).
