@@ -27,7 +27,7 @@ from tde_experiments.arm_model import FACTORY as ARM_MODEL_FACTORY
 from tde_experiments.params_file import parse_assignment
 
 __all__ = ['ClosedLoop', 'PROCESSES', 'RunResult', 'format_value', 'parse_assignments',
-           'run_closed_loop', 'share_file']
+           'run_closed_loop', 'share_file', 'simulator_rate']
 
 #: How the simulator and the controller run: one process (the default: faster in lockstep,
 #: bench --sections lockstep) or two.
@@ -153,6 +153,13 @@ def _depth_override(topic: str) -> str:
 def share_file(package: str, *parts: str) -> str:
     from ament_index_python.packages import get_package_share_directory
     return os.path.join(get_package_share_directory(package), *parts)
+
+
+def simulator_rate(sim_params: Mapping[str, object] | None = None) -> float:
+    """Return the simulator's control rate, Hz: the installed simulator.yaml's, overridden."""
+    return float(_installed_parameters([share_file('puma_sim_bridge', 'config',
+                                                   'simulator.yaml')],
+                                       'puma_sim', sim_params or {})['rate'])
 
 
 def controller_param_files(robot: str = 'at2') -> list[str]:
@@ -629,9 +636,7 @@ def run_closed_loop(law: str = 'tdc', duration: float = 20.0, *,
     from tde_msgs.msg import ControllerState, GroundTruth
 
     sim_params = dict(sim_params or {})
-    rate = float(_installed_parameters([share_file('puma_sim_bridge', 'config',
-                                                   'simulator.yaml')],
-                                       'puma_sim', sim_params)['rate'])
+    rate = simulator_rate(sim_params)
     joints = _installed_parameters(controller_param_files(robot), 'tde_fuzzy_controller',
                                    controller_params or {})['joints']
     # Room for the steps with a margin (FAULT steps are not recorded, the end may overrun).

@@ -3,10 +3,10 @@ Closed loops in this process, without ROS: the simulator's model and the control
 
 The same physics (:class:`puma_sim_bridge.model.PumaModel`, 4 substeps per 2 ms period) and
 the same control path as the nodes (planner or the paper's protocol, law, quiet hold),
-stepped in one loop: about 16x faster than real time, so that a benchmark, a test or the
-tuner can afford many runs. Trajectories are planned as the node plans them: at the step
-they arrive, from the current desired state, the reference being followed passed on for a
-future start.
+stepped in one loop: 20-28x faster than real time on the AT2 (README, Performance), so that
+a benchmark, a test or the tuner can afford many runs. Trajectories are planned as the node
+plans them: at the step they arrive, from the current desired state, the reference being
+followed passed on for a future start.
 
 :func:`run_parameters` takes the controller's parameters as the node does (a params YAML's
 values on top of the schema's defaults, built by ``build_settings``) and the simulator's
@@ -38,7 +38,7 @@ if TYPE_CHECKING:   # the model is imported where it is used (as run_in_process 
     from puma_sim_bridge.robots import Robot
 
 __all__ = ['Command', 'InProcessRun', 'PERIOD_NS', 'ProtocolRun', 'controller_values',
-           'robot_params', 'run_in_process', 'run_parameters', 'run_protocol',
+           'run_in_process', 'run_parameters', 'run_protocol',
            'simulated_robot', 'simulator_values']
 
 PERIOD_NS = 2_000_000
@@ -109,11 +109,6 @@ def simulator_values(overrides: Mapping[str, Any] | None = None) -> dict[str, An
     values.update(overrides or {})
     schema.validate(values)
     return values
-
-
-def robot_params(sim_values: Mapping[str, Any]):
-    """Return the RobotParams of simulator parameter values, as the simulator node builds it."""
-    return simulated_robot(sim_values).params()
 
 
 def simulated_robot(sim_values: Mapping[str, Any]) -> Robot:

@@ -96,7 +96,7 @@ def bare_lockstep(law: str = 'tde_fuzzy', duration: float = 20.0, *,
     from std_msgs.msg import Bool
 
     from tde_experiments.bench.realtime import process_cpu
-    from tde_experiments.harness import ClosedLoop
+    from tde_experiments.harness import ClosedLoop, simulator_rate
     cpu: dict = {}
     wall: dict = {}
     params = {'executor': executor} if executor else {}
@@ -121,7 +121,7 @@ def bare_lockstep(law: str = 'tde_fuzzy', duration: float = 20.0, *,
             QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
         loop.run(done, lambda: sub.get_publisher_count() > 0, 600.0, f'{duration} s')
     seconds = wall['end'] - loop.start_call_wall
-    steps = round(duration * 500)   # the simulator's rate (config/simulator.yaml)
+    steps = round(duration * simulator_rate(params))
     return {'wall_time_s': seconds, 'real_time_factor': duration / seconds, 'steps': steps,
             'us_per_step': 1e6 * seconds / steps,
             'cpu_us_per_step': {name: 1e6 * (cpu['end'][name] - cpu['start'][name]) / steps
