@@ -1,5 +1,6 @@
 """Shared fixtures of the system tests: the workspace must be built and sourced."""
 
+import glob
 import os
 
 import pytest
@@ -49,4 +50,23 @@ def protocol_run():
             # domain_id None: ClosedLoop reserves a free ROS_DOMAIN_ID machine-wide.
             cache[law] = run_closed_loop(law, 20.0, wall_timeout=400.0)
         return cache[law]
+    return run
+
+
+@pytest.fixture(scope='session')
+def run_experiment(tmp_path_factory):
+    """
+    Return a function (name, laws, scenario) -> the folder of an ``experiment`` run.
+
+    The ``experiment`` executable's main, 1 s of the protocol per law, into a temporary
+    folder named ``name``; the run must succeed and leave one results folder.
+    """
+    from tde_experiments.experiment import main
+
+    def run(name: str, laws, scenario: str) -> str:
+        out = tmp_path_factory.mktemp(name)
+        assert main(['--laws', ','.join(laws), '--scenarios', scenario, '--duration', '1.0',
+                     '--out', str(out)]) == 0
+        (folder,) = glob.glob(os.path.join(out, '*'))
+        return folder
     return run

@@ -8,7 +8,6 @@ the encoder reads the rotor), the report gives the new measures, and the in-proc
 gives the same torques and positions as the lockstep run over DDS, bit for bit.
 """
 
-import glob
 import json
 import math
 import os
@@ -16,19 +15,15 @@ import os
 import numpy as np
 import pytest
 
-from tde_experiments.experiment import load_config, main
+from tde_experiments.experiment import load_config
 
 LAWS = ('tde_tsm', 'tde_fuzzy')
 RES = 2.0 * math.pi / (8192 * 120)
 
 
 @pytest.fixture(scope='module')
-def results(tmp_path_factory):
-    out = tmp_path_factory.mktemp('actuator')
-    assert main(['--laws', ','.join(LAWS), '--scenarios', 'actuator', '--duration', '1.0',
-                 '--out', str(out)]) == 0
-    (folder,) = glob.glob(os.path.join(out, '*'))
-    return folder
+def results(run_experiment):
+    return run_experiment('actuator', LAWS, 'actuator')
 
 
 def test_the_actuator_reaches_the_model_and_the_report(results):

@@ -14,18 +14,13 @@ import re
 
 import pytest
 
-from tde_experiments.experiment import main
 
 LAWS = ('tdc', 'tde_fuzzy', 'pid')
 
 
 @pytest.fixture(scope='module')
-def results(tmp_path_factory):
-    out = tmp_path_factory.mktemp('experiment')
-    assert main(['--laws', ','.join(LAWS), '--scenarios', 'default', '--duration', '1.0',
-                 '--out', str(out)]) == 0
-    (folder,) = glob.glob(os.path.join(out, '*'))
-    return folder
+def results(run_experiment):
+    return run_experiment('experiment', LAWS, 'default')
 
 
 def test_every_run_is_a_bag_an_independent_reader_opens(results):
