@@ -33,8 +33,8 @@ import rclpy
 from rclpy.executors import (ExternalShutdownException, MultiThreadedExecutor,
                              SingleThreadedExecutor)
 from rclpy.signals import SignalHandlerOptions
-from tde_ros_utils.spin import (make_executor, prefer_short_switch_interval,
-                                prefer_synchronous_publication)
+from tde_ros_utils.spin import (freeze_start_up_objects, make_executor,
+                                prefer_short_switch_interval, prefer_synchronous_publication)
 
 __all__ = ['COMPOSED_EXECUTORS', 'main']
 
@@ -99,6 +99,7 @@ def main(argv: list[str] | None = None) -> int:
         executors.insert(0, hot)
         hot.add_node(sim)
         hot.add_node(controller.control_node)
+        freeze_start_up_objects()   # a full collection would hold the loop (spin.py)
         for thread in threads:
             thread.start()
         # spin_once in a loop: rclpy 7.1's EventsExecutor.spin() dispatched nothing here

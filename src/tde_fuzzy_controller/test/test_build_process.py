@@ -31,14 +31,30 @@ def helper():
 
 
 def _remote(helper: FisBuildProcess, config: FisConfig) -> None:
-    """Build ``config`` in the helper (the first build after a start is local)."""
-    if not helper.running:
-        build.cache_clear()           # so that this build is not a hit: it starts the helper
-        helper.build(_zero(0.0471))
-    assert helper.ready(timeout=30.0)
+    """Build ``config`` in the helper (started by this build if none runs)."""
     before = helper.remote_builds
     helper.build(config)
     assert helper.remote_builds == before + 1
+
+
+def test_the_first_build_starts_the_helper_and_waits_for_it():
+    # Not built here: that held the interpreter (the control thread's) for milliseconds.
+    helper = FisBuildProcess(timeout=30.0, start_timeout=30.0)
+    try:
+        assert not helper.running
+        helper.build(_zero(0.0470))
+        assert (helper.remote_builds, helper.local_builds) == (1, 0) and helper.running
+    finally:
+        helper.close()
+
+
+def test_a_helper_that_does_not_start_in_time_leaves_the_build_here():
+    helper = FisBuildProcess(start_timeout=0.0)   # no answer can come that soon
+    try:
+        helper.build(_zero(0.0469))
+        assert (helper.remote_builds, helper.local_builds) == (0, 1) and not helper.running
+    finally:
+        helper.close()
 
 
 def test_the_helpers_table_is_the_one_built_here(helper):

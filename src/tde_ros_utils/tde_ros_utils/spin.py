@@ -15,10 +15,17 @@ the interpreter's switch interval (5 ms by default). A parameter change (validat
 FIS build: ~1.5 ms of Python here, more under load) would hold the control path up for all
 of it; with :data:`SWITCH_INTERVAL` (0.2 ms) the control path waits at most about that long
 and the change is done in slices meanwhile (``bench --sections tuning`` measures both).
+
+The garbage collector holds the interpreter too, for a whole collection: a full one over
+everything a node process imports (rclpy, numpy, PyBullet) took 20.6 ms, and one came
+during a parameter change (measured, ``bench --sections tuning``). Once the nodes are
+built, :func:`freeze_start_up_objects` leaves the objects of the start-up out of every
+later collection, so that a full one scans only what was made since.
 """
 
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import threading
@@ -30,7 +37,8 @@ from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedE
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-__all__ = ['EXECUTORS', 'SWITCH_INTERVAL', 'check_executor', 'make_executor',
+__all__ = ['EXECUTORS', 'SWITCH_INTERVAL', 'check_executor', 'freeze_start_up_objects',
+           'make_executor',
            'prefer_short_switch_interval', 'prefer_synchronous_publication', 'run_node',
            'spin']
 
@@ -47,6 +55,19 @@ def prefer_short_switch_interval() -> float:
     value = float(os.environ.get('TDE_SWITCH_INTERVAL', SWITCH_INTERVAL))
     sys.setswitchinterval(value)
     return sys.getswitchinterval()
+
+
+def freeze_start_up_objects() -> int:
+    """
+    Leave every object that exists now out of later garbage collections; return how many.
+
+    Call once the nodes are built. Objects of the start-up that become garbage later are
+    still freed by their reference counts; only those in a reference cycle stay (a
+    bounded, one-time cost: they were made before the loop started).
+    """
+    gc.collect()   # what is garbage already is freed, not frozen
+    gc.freeze()
+    return gc.get_freeze_count()
 
 
 def prefer_synchronous_publication() -> None:
@@ -107,6 +128,7 @@ def run_node(make_node: Callable[[], Node], name: str, executor: str | Callable[
     code = 0
     try:
         node = make_node()
+        freeze_start_up_objects()
         spin(node, executor if isinstance(executor, str) else executor(node))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -34,9 +34,10 @@ choices
 tuning
     Live tuning against the loop: a ``fis.input.Zero`` change every 50 ms, for the
     interpreter's default switch interval (5 ms) and the nodes' own (0.2 ms): in this
-    process, the gaps a clock-reading thread sees and how long the tuning thread ran in
-    them; in real time over ROS (separate and composed), the gaps between commands for 6 s
-    without changes and 6 s with (``bench.tuning``).
+    process, how long a 500 Hz control thread running the node's step was blocked waiting
+    for the interpreter, in the steps during a change and in the others; in real time
+    over ROS (separate and composed), the gaps between commands for 6 s without changes
+    and 6 s with (``bench.tuning``).
 tune
     The tuner's throughput: the same random search (``--tune-trials`` trials of
     ``--tune-duration`` s of the protocol, TDE-Fuzzy) on 1 and on 2 local worker processes:
@@ -162,6 +163,14 @@ def lockstep_throughput(law: str = 'tde_fuzzy', duration: float = 20.0) -> dict:
     # The names of earlier bench files (separate processes).
     out['bare'], out['monitored'] = out['bare_separate'], out['monitored_separate']
     return out
+
+
+def _blocked(b: dict) -> str:
+    """Return a blocked-time summary of control steps (control_waits) as text."""
+    if not b['steps']:
+        return f'{"no steps":<40}'
+    return (f'{b["steps"]:4d} steps, p99 {b["p99"]:.2f}, max {b["max"]:5.2f}, '
+            f'{b["over_0.5ms"]:3d} > 0.5')
 
 
 def _change_ms(x: dict) -> str:
@@ -337,27 +346,26 @@ def main(argv: list[str] | None = None) -> int:
                   f'{r["cpu_us_per_step"]["composed"]:.0f}')
         out['choices'] = {'round_trip_us': floor, 'lockstep': loops}
     if 'tuning' in sections:
-        from tde_experiments.bench.tuning import interpreter_stalls, realtime_tuning
+        from tde_experiments.bench.tuning import control_waits, realtime_tuning
         from tde_ros_utils.spin import SWITCH_INTERVAL
-        tuning: dict = {'interpreter': {}, 'realtime': {}}
+        tuning: dict = {'control': {}, 'realtime': {}}
         print('\n[tuning] fis.input.Zero changed every 50 ms')
-        print('    in this process, 6 s each: gaps > 0.5 ms of a clock-reading thread; the '
-              'tuning thread ran in them (p99 / max ms, gaps > 0.5 ms)')
+        print('    in this process, 6 s each: a 500 Hz control thread running the node\'s '
+              'step; per step, the time it was blocked (waiting for the interpreter), ms: '
+              'steps during a change | the other steps')
         # (switch interval, changes, fresh): repeated values find their FIS built; fresh
         # ones build one per change, as tuning by hand does.
         runs = [(0.005, False, False), (0.005, True, False), (SWITCH_INTERVAL, False, False),
                 (SWITCH_INTERVAL, True, False), (SWITCH_INTERVAL, True, True)]
         for interval, changes, fresh in runs:
-            x = interpreter_stalls(interval, changes, fresh=fresh)
-            tuning['interpreter'][f'{interval * 1e3:g}ms/{changes}'
-                                  f'{"/fresh" if fresh else ""}'] = x
-            w = x['interpreter_wait_ms']
+            x = control_waits(interval, changes, fresh=fresh)
+            tuning['control'][f'{interval * 1e3:g}ms/{changes}'
+                              f'{"/fresh" if fresh else ""}'] = x
             kind = 'new' if fresh else 'old'
             print(f'    switch {interval * 1e3:>4g} ms, {x["changes"]:3d} changes'
-                  f'{f" ({kind} values)" if changes else "":<13}: gaps > 0.5 ms '
-                  f'{x["over_0.5ms"]:4d}, p99 {x["p99_ms"]:.2f} ms, max {x["max_ms"]:.1f} ms; '
-                  f'tuning thread in them p99 {w["p99"]:.2f} / max {w["max"]:.2f} ms, '
-                  f'{w["over_0.5ms"]} > 0.5 ms; a change {_change_ms(x)}')
+                  f'{f" ({kind} values)" if changes else "":<13}: '
+                  f'{_blocked(x["blocked_during_change_ms"])} | '
+                  f'{_blocked(x["blocked_otherwise_ms"])}; a change {_change_ms(x)}')
         print('    real time over ROS, 6 s without then 6 s with changes: command gaps > 5 ms, '
               'p99 gap')
         for processes in ('separate', 'composed'):

@@ -7,6 +7,7 @@ nothing: timing on a shared machine is reported, not tested.
 
 from __future__ import annotations
 
+import contextlib
 import time
 
 import numpy as np
@@ -15,8 +16,8 @@ from tde_fuzzy_controller.core.config import ControllerConfig
 from tde_fuzzy_controller.core.laws import TdeController
 from tde_fuzzy_controller.core.trajectory import QuinticProfile
 
-__all__ = ['in_process_loop', 'joint_names', 'law_step_us', 'node_step_us', 'percentiles_us',
-           'substep_us']
+__all__ = ['bench_controller', 'in_process_loop', 'joint_names', 'law_step_us', 'node_step_us',
+           'percentiles_us', 'substep_us']
 
 
 def percentiles_us(us) -> dict:
@@ -65,14 +66,21 @@ def law_step_us(law: str, n: int = 3, samples: int = 20000) -> dict:
     return percentiles_us(out)
 
 
-def node_step_us(law: str, n: int = 3, samples: int = 20000) -> tuple[dict, dict]:
-    """
-    Return percentiles of the node's whole joint-state callback and of its compute time, us.
+def _fill(msg, n: int, k: int) -> None:
+    """Write sample ``k`` of the state stream into the JointState ``msg`` (every 2 ms)."""
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(k * 2_000_000, 1_000_000_000)
+    msg.position = _state_stream(n, k).tolist()
 
-    The node is real (parameters, message conversion, checks, reference, law, state message
-    filled as for a subscriber); only its two publishers are replaced by no-ops, so the
-    numbers are the node's own work without DDS. The compute time is the node's own figure
-    (joint state in to torque ready, as published in ControllerState.compute_time).
+
+@contextlib.contextmanager
+def bench_controller(law: str, n: int = 3):
+    """
+    Yield a real controller node fed by hand: ``(node, msg, feed)``.
+
+    ``feed(k)`` writes sample ``k`` of a generic state stream into the JointState ``msg``
+    (:func:`_fill`) and calls the node's joint-state callback, as its subscription would.
+    Its two publishers are no-ops, and it fills its state message as if somebody listened,
+    so the work is the node's own without DDS.
     """
     import domain_coordinator
     import rclpy
@@ -100,7 +108,9 @@ def node_step_us(law: str, n: int = 3, samples: int = 20000) -> tuple[dict, dict
         rclpy.init(context=context, domain_id=domain)
         rclpy.logging.set_logger_level('tde_fuzzy_controller',
                                        rclpy.logging.LoggingSeverity.WARN)
-        node = TdeFuzzyControllerNode(context=context, parameter_overrides=overrides)
+        # Nothing spins its control path but the caller (no watchdog thread beside it).
+        node = TdeFuzzyControllerNode(context=context, parameter_overrides=overrides,
+                                      spin_control=False)
         try:
             node._cmd_pub.publish = lambda msg: None
             node._state_pub.publish = lambda msg: None
@@ -109,22 +119,36 @@ def node_step_us(law: str, n: int = 3, samples: int = 20000) -> tuple[dict, dict
             msg = JointState()
             msg.name = list(cfg.joints)
             msg.effort = [5.0] * n
-            callback = np.zeros(samples)
-            compute = np.zeros(samples)
-            for k in range(samples):
-                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(k * 2_000_000,
-                                                                        1_000_000_000)
-                msg.position = _state_stream(n, k).tolist()
-                t0 = time.perf_counter()
+
+            def feed(k: int) -> None:
+                _fill(msg, n, k)
                 node._on_joint_state(msg)
-                callback[k] = (time.perf_counter() - t0) * 1e6
-                compute[k] = node._state.compute_time * 1e6
+            yield node, msg, feed
             if node.activations != 1 or node.rejected:
-                raise RuntimeError(f'node step bench left the control path: '
-                                   f'{node.activations} activations, {node.rejected} rejected')
+                raise RuntimeError(f'the bench left the control path: {node.activations} '
+                                   f'activations, {node.rejected} rejected')
         finally:
             node.destroy_node()
             rclpy.shutdown(context=context)
+
+
+def node_step_us(law: str, n: int = 3, samples: int = 20000) -> tuple[dict, dict]:
+    """
+    Return percentiles of the node's whole joint-state callback and of its compute time, us.
+
+    The node is real (parameters, message conversion, checks, reference, law, state message
+    filled as for a subscriber, :func:`bench_controller`); the compute time is the node's
+    own figure (joint state in to torque ready, as published in ControllerState.compute_time).
+    """
+    callback = np.zeros(samples)
+    compute = np.zeros(samples)
+    with bench_controller(law, n) as (node, msg, feed):
+        for k in range(samples):
+            _fill(msg, n, k)   # outside the time taken
+            t0 = time.perf_counter()
+            node._on_joint_state(msg)
+            callback[k] = (time.perf_counter() - t0) * 1e6
+            compute[k] = node._state.compute_time * 1e6
     return percentiles_us(callback), percentiles_us(compute)
 
 

@@ -7,12 +7,13 @@ meanwhile. Two measurements, each with and without the changes side by side, for
 interpreter's default switch interval (5 ms, the code before) and the nodes' own
 (``tde_ros_utils.spin.SWITCH_INTERVAL``):
 
-- :func:`interpreter_stalls`: in this process, a thread that only reads the clock (what
-  the control thread needs: the interpreter when its sample comes) while the controller
-  node's parameter callback takes a change every 50 ms: every gap > 0.1 ms it sees, and
-  how much of each gap the tuning thread ran (its own CPU clock): that part is the wait
-  for the interpreter, the rest is the machine taking the CPU away (other processes, the
-  hypervisor), which no code of ours changes;
+- :func:`control_waits`: in this process, a 500 Hz thread that runs the controller node's
+  control step (as its control thread does) while the node's ``set_parameters`` takes a
+  change every 50 ms in another thread: per step, how long it was blocked, neither
+  running nor waiting for a CPU (its own CPU clock and the kernel's run-queue
+  accounting), in the steps during a change and in the others: the wait for the
+  interpreter, plus the timer's slack and the stops of the whole VM, which the steps
+  without a change show;
 - :func:`realtime_tuning`: the simulator in real time and the controller (separate
   processes or composed), changes every 50 ms for ``duration`` s over the parameter
   service, as ``ros2 param set`` would make them; the gaps between the commands this
@@ -22,13 +23,15 @@ interpreter's default switch interval (5 ms, the code before) and the nodes' own
 
 from __future__ import annotations
 
+import gc
+import os
 import sys
 import threading
 import time
 
 import numpy as np
 
-__all__ = ['interpreter_stalls', 'realtime_tuning']
+__all__ = ['control_waits', 'realtime_tuning']
 
 #: The values alternated by the changes (a valid FIS every time: Zero inside its range).
 ZEROS = ([-0.05, 0.0, 0.05], [-0.04, 0.0, 0.04])
@@ -60,79 +63,143 @@ def _gap_figures(gaps_s: np.ndarray, changes: int, over_ms: tuple = (0.5, 1.0, 5
     return out
 
 
-def interpreter_stalls(interval: float, changes: bool, duration: float = 6.0,
-                       fresh: bool = False) -> dict:
+class _RunDelay:
+    """A thread's time spent runnable but waiting for a CPU so far, s (Linux schedstat)."""
+
+    def __init__(self, tid: int | None = None):
+        # The kernel's per-task sched_info: CPU time, time waiting on a run queue, slices.
+        # The queue wait is added when the task gets a CPU again (so it is exact at the
+        # end of the wait), unlike another thread's CPU clock, which lags on this VM.
+        path = '/proc/thread-self/schedstat' if tid is None else \
+            f'/proc/self/task/{tid}/schedstat'
+        self._fd = os.open(path, os.O_RDONLY)
+
+    def read(self) -> float:
+        """Return the run-queue wait so far, s."""
+        return int(os.pread(self._fd, 64, 0).split()[1]) * 1e-9
+
+    def close(self) -> None:
+        """Close the file."""
+        os.close(self._fd)
+
+
+def _ms_figures(seconds_list, over: tuple = (0.2, 0.5, 1.0)) -> dict:
+    ms = np.array(seconds_list, dtype=float) * 1e3
+    out = {'median': float(np.median(ms)) if ms.size else 0.0,
+           'p99': float(np.percentile(ms, 99)) if ms.size else 0.0,
+           'max': float(ms.max()) if ms.size else 0.0}
+    for x in over:
+        out[f'over_{x:g}ms'] = int((ms > x).sum())
+    return out
+
+
+def control_waits(interval: float, changes: bool, duration: float = 6.0,
+                  fresh: bool = False, law: str = 'tde_fuzzy') -> dict:
     """
-    Return the gaps a clock-reading thread sees while the controller node takes changes.
+    Return how long a 500 Hz control thread waited for the interpreter, per step.
+
+    The controller node is real (:func:`~.steps.bench_controller`, its own threads
+    running); this thread is its control path: it sleeps to the next 2 ms deadline, as
+    the control thread waits for its joint state without the interpreter, then runs the
+    node's joint-state callback. A tuning thread changes ``fis.input.Zero`` every 50 ms
+    through ``set_parameters`` (``changes`` False: none, the baseline). Per step, from
+    the start of the sleep to the torque, this thread either ran (its CPU clock), waited
+    for a CPU (its schedstat run-queue wait: the machine's doing), slept the planned
+    pause, or was blocked otherwise: waiting for the interpreter (and the timer's slack,
+    the same without changes). That blocked time is what a change costs the control.
+    The tuning thread's own run-queue wait over the same step says whether it was
+    preempted while it may have held the interpreter.
 
     ``interval`` is the interpreter's switch interval for the run, s (restored after);
-    ``changes`` False: the same loop without changes (the machine's own stalls); ``fresh``:
-    see :func:`zero_set`.
+    ``fresh``: see :func:`zero_set`.
     """
-    import domain_coordinator
-    import rclpy
     from rclpy.parameter import Parameter
 
-    from tde_fuzzy_controller.ros.controller_node import TdeFuzzyControllerNode
+    from tde_experiments.bench.steps import bench_controller
+    from tde_ros_utils.spin import freeze_start_up_objects
+    period = 0.002
     previous = sys.getswitchinterval()
-    context = rclpy.Context()
-    with domain_coordinator.domain_id() as domain:
-        rclpy.init(context=context, domain_id=domain)
-        node = TdeFuzzyControllerNode(context=context, parameter_overrides=[
-            Parameter('law', value='tde_fuzzy')])
+    blocked, late, holder, windows = [], [], [], []
+    spans: list[tuple[float, float]] = []   # of the changes: start and end, perf_counter
+    with bench_controller(law) as (node, _msg, feed):
         stop = threading.Event()
         done = []
-        build_s: list[float] = []
 
         def tune() -> None:
             i = 0
             while not stop.wait(CHANGE_PERIOD):
                 i += 1
+                value = [Parameter('fis.input.Zero', value=zero_set(i, fresh))]
                 t0 = time.perf_counter()
-                result = node.set_parameters([Parameter('fis.input.Zero',
-                                                        value=zero_set(i, fresh))])[0]
-                build_s.append(time.perf_counter() - t0)
+                result = node.set_parameters(value)[0]
+                spans.append((t0, time.perf_counter()))
                 if not result.successful:
                     raise RuntimeError(f'change refused: {result.reason}')
                 done.append(i)
         tuner = threading.Thread(target=tune, name='tuner', daemon=True)
+        own = _RunDelay()
+        freeze_start_up_objects()   # as a node process does once its nodes are built
         try:
             sys.setswitchinterval(interval)
+            feed(0)   # activation
             if changes:
                 tuner.start()
-            gaps = []
-            held = []    # of each gap: the tuning thread's CPU time, s
-            clock = time.pthread_getcpuclockid(tuner.ident) if changes else None
-            cpu = time.clock_gettime
-            last = time.perf_counter()
-            last_cpu = cpu(clock) if changes else 0.0
-            end = last + duration
-            while last < end:
-                now = time.perf_counter()
-                now_cpu = cpu(clock) if changes else 0.0
-                if now - last > 1e-4:
-                    gaps.append(now - last)
-                    held.append(now_cpu - last_cpu)
-                last = now
-                last_cpu = now_cpu
+            other = _RunDelay(tuner.native_id) if changes else None
+            steps = int(duration / period)
+            deadline = time.perf_counter()
+            for k in range(1, steps + 1):
+                deadline += period
+                start = time.perf_counter()
+                cpu0, queue0 = time.thread_time(), own.read()
+                held0 = other.read() if other else 0.0
+                pause = deadline - start
+                if pause > 0.0:
+                    time.sleep(pause)
+                else:   # behind: the next deadline counts from now
+                    deadline = start
+                    pause = 0.0
+                feed(k)
+                end = time.perf_counter()
+                cpu1, queue1 = time.thread_time(), own.read()
+                blocked.append(end - start - pause - (cpu1 - cpu0) - (queue1 - queue0))
+                late.append(end - deadline)
+                holder.append((other.read() if other else 0.0) - held0)
+                windows.append((start, end))
         finally:
             stop.set()
             if changes:
                 tuner.join(timeout=5.0)
             sys.setswitchinterval(previous)
-            node.destroy_node()
-            rclpy.shutdown(context=context)
-    out = _gap_figures(np.array(gaps), len(done))
-    waits = np.array(held) * 1e3
-    out['interpreter_wait_ms'] = {
-        'p99': float(np.percentile(waits, 99)) if waits.size else 0.0,
-        'max': float(waits.max()) if waits.size else 0.0,
-        'over_0.5ms': int((waits > 0.5).sum()), 'total': float(waits.sum())}
-    out.update({'switch_interval_ms': interval * 1e3, 'duration_s': duration, 'fresh': fresh,
-                'stalled_ms_total': float(np.sum(gaps) * 1e3),
-                'change_wall_ms': ({'median': float(np.median(build_s) * 1e3),
-                                    'max': float(np.max(build_s) * 1e3)} if build_s else {})})
-    return out
+            gc.unfreeze()
+            own.close()
+            if changes and other is not None:
+                other.close()
+    blocked_a = np.array(blocked)
+    holder_a = np.array(holder)
+    during = _overlaps(np.array(windows).reshape(-1, 2), np.array(spans).reshape(-1, 2))
+    build_s = [b - a for a, b in spans]
+    return {'changes': len(done), 'steps': len(blocked), 'switch_interval_ms': interval * 1e3,
+            'duration_s': duration, 'fresh': fresh, 'law': law,
+            'blocked_ms': _ms_figures(blocked_a),
+            # The steps during which a change ran, and the others of the same run.
+            'blocked_during_change_ms': dict(_ms_figures(blocked_a[during]),
+                                             steps=int(during.sum())),
+            'blocked_otherwise_ms': dict(_ms_figures(blocked_a[~during]),
+                                         steps=int((~during).sum())),
+            'step_end_late_ms': _ms_figures(late),
+            # Steps blocked > 0.5 ms while the tuning thread waited >= 0.1 ms for a CPU:
+            # the interpreter may have been held by a thread the machine had preempted.
+            'over_0.5ms_tuner_preempted': int(((blocked_a > 5e-4) & (holder_a >= 1e-4)).sum()),
+            'change_wall_ms': ({'median': float(np.median(build_s) * 1e3),
+                                'max': float(np.max(build_s) * 1e3)} if build_s else {})}
+
+
+def _overlaps(windows: np.ndarray, spans: np.ndarray) -> np.ndarray:
+    """Return for each (start, end) window whether one of the sorted, disjoint spans meets it."""
+    if not len(spans) or not len(windows):
+        return np.zeros(len(windows), dtype=bool)
+    i = np.searchsorted(spans[:, 0], windows[:, 1]) - 1   # the last span begun before the end
+    return (i >= 0) & (spans[np.maximum(i, 0), 1] > windows[:, 0])
 
 
 def realtime_tuning(processes: str, switch_interval: float | None = None,

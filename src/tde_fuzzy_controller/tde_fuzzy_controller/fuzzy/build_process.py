@@ -12,11 +12,13 @@ process and waits on the pipe, which holds nothing; the built table comes back p
 
 The helper is ``python -m tde_fuzzy_controller.fuzzy.build_process`` with pickles on its
 stdin and stdout (not multiprocessing's spawn, which would import the parent's main
-script again). It starts at the first build (a node that is never retuned starts none);
-that build, and any build while the helper is not answering, runs in the calling thread as
-before, so a change never waits for a process to start or fails because of it. A helper
-that dies is started once more; after a second loss every build stays in the calling
-thread. Failures come back as the FisError the build raised.
+script again). It starts at the first build (a node that is never retuned starts none),
+and that build waits for it to answer (its start-up, ~0.3 s here), on the pipe: building
+here instead held the control thread up to 4 ms (measured, ``bench --sections tuning``).
+A helper that does not answer within ``start_timeout``, or dies, is stopped and the build
+is done in the calling thread, so a change never fails because of the helper; a lost
+helper is started once more; after a second loss every build stays in the calling thread.
+Failures come back as the FisError the build raised.
 """
 
 from __future__ import annotations
@@ -61,11 +63,13 @@ class FisBuildProcess:
     A helper process that builds FIS tables (see the module docstring).
 
     ``timeout``: how long :meth:`build` waits for the helper's answer before it builds in
-    the calling thread instead, s.
+    the calling thread instead, s; ``start_timeout``: the same for a helper just started
+    (its imports), s.
     """
 
-    def __init__(self, timeout: float = 5.0):
+    def __init__(self, timeout: float = 5.0, start_timeout: float = 10.0):
         self._timeout = timeout
+        self._start_timeout = start_timeout
         self._lock = threading.Lock()
         self._process: subprocess.Popen | None = None
         self._send: Connection | None = None
@@ -104,10 +108,9 @@ class FisBuildProcess:
             return
         lost = False
         with self._lock:
-            if self._process is None:
-                if self._starts < MAX_STARTS:
-                    self._start()
-            elif self._ready or self._recv.poll(0.0):
+            if self._process is None and self._starts < MAX_STARTS:
+                self._start()
+            if self._process is not None:
                 if self._remote(config):
                     return
                 lost = True
@@ -156,6 +159,8 @@ class FisBuildProcess:
         """Build in the helper; False if it did not answer (the caller stops it)."""
         try:
             if not self._ready:
+                if not self._recv.poll(self._start_timeout):
+                    raise TimeoutError
                 self._recv.recv()                 # the answer to the first request
                 self._ready = True
             self._send.send(config)
