@@ -242,3 +242,19 @@ def test_a_long_positions_only_trajectory_is_c2_through_every_point():
         np.testing.assert_allclose(after[0], targets[i], atol=1e-12)
         np.testing.assert_allclose(before[2], after[2], atol=1e-5)   # 1 ns apart
     np.testing.assert_allclose(_sample(traj, int(times[-1]))[0], targets[-1], atol=1e-12)
+
+
+def test_the_sample_on_floats_is_the_numpy_sample_to_the_bit():
+    # Up to SCALAR_JOINTS joints sample() works on floats; the numpy expressions are the
+    # reference (and the path of more joints).
+    rng = np.random.default_rng(7)
+    points = [TrajectoryPoint(list(rng.uniform(-0.5, 0.5, 3)), int(t * NS))
+              for t in (0.4, 0.9, 1.3, 2.0)]
+    traj = _plan(points, now=0, dq=np.array([0.1, -0.2, 0.0]), ddq=np.array([0.3, 0, -1]))
+    reference = _plan(points, now=0, dq=np.array([0.1, -0.2, 0.0]),
+                      ddq=np.array([0.3, 0, -1]))
+    reference._segments_values = None                      # noqa: SLF001
+    times = np.concatenate((rng.integers(-NS, 3 * NS, 2000), [0, int(0.4 * NS), 2 * NS]))
+    for t in times.tolist():
+        for a, b in zip(_sample(traj, t), _sample(reference, t)):
+            assert [x.hex() for x in a.tolist()] == [x.hex() for x in b.tolist()]

@@ -45,6 +45,7 @@ is not at rest when it gives velocities or accelerations.
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 import math
 from typing import Sequence
@@ -52,6 +53,7 @@ from typing import Sequence
 import numpy as np
 
 from tde_fuzzy_controller.core.checks import check_joints, check_vector
+from tde_fuzzy_controller.core.signals import SCALAR_JOINTS
 from tde_fuzzy_controller.core.stamps import NS
 
 __all__ = ['ErrorCode', 'JointTrajectory', 'TrajectoryError', 'TrajectoryLimits',
@@ -228,6 +230,12 @@ class JointTrajectory:
         self._knots_ns = knots_ns            # (m + 1,) ns from start_ns, knots_ns[0] = 0
         self._coefficients = coefficients    # (m, 6, n)
         self._final = final                  # (n,) the held last position
+        # What sample() reads: the knots as ints; for up to SCALAR_JOINTS joints the
+        # coefficients per segment and joint as floats, (m, n, 6).
+        self._knots = [int(x) for x in knots_ns.tolist()]
+        self._segments = len(coefficients)
+        self._segments_values = coefficients.transpose(0, 2, 1).tolist() if \
+            final.size <= SCALAR_JOINTS else None
         self._before = before
         self.end_ns = self.start_ns + int(knots_ns[-1])
 
@@ -251,23 +259,34 @@ class JointTrajectory:
                 self._before.sample(t_ns, q, dq, ddq)
                 return
             self._before = None   # started: the replaced reference is no longer needed
-        knots = self._knots_ns
-        m = len(self._coefficients)
-        if m == 0 or rel >= knots[-1]:
+        knots = self._knots
+        if not self._segments or rel >= knots[-1]:
             q[:] = self._final
-            dq[:] = 0.0
-            ddq[:] = 0.0
+            dq.fill(0.0)   # fill: a tenth of the cost of dq[:] = 0.0 (measured)
+            ddq.fill(0.0)
             return
         if rel <= 0:
             k, rel = 0, 0
         else:
-            k = int(np.searchsorted(knots, rel, side='right')) - 1
+            k = bisect.bisect_right(knots, rel) - 1   # np.searchsorted(side='right')
         # The offset inside the segment stays an exact integer until here.
-        tau = (rel - int(knots[k])) * 1e-9
-        c = self._coefficients[k]
-        q[:] = c[0] + tau * (c[1] + tau * (c[2] + tau * (c[3] + tau * (c[4] + tau * c[5]))))
-        dq[:] = _velocity(c, tau)
-        ddq[:] = 2.0 * c[2] + tau * (6.0 * c[3] + tau * (12.0 * c[4] + tau * 20.0 * c[5]))
+        tau = (rel - knots[k]) * 1e-9
+        if self._segments_values is None:
+            c = self._coefficients[k]
+            q[:] = c[0] + tau * (c[1] + tau * (c[2] + tau * (c[3] + tau * (c[4] + tau * c[5]))))
+            dq[:] = _velocity(c, tau)
+            ddq[:] = 2.0 * c[2] + tau * (6.0 * c[3] + tau * (12.0 * c[4] + tau * 20.0 * c[5]))
+            return
+        # Up to SCALAR_JOINTS joints: the same operations per joint, on floats.
+        p, v, a = [], [], []
+        for c0, c1, c2, c3, c4, c5 in self._segments_values[k]:
+            p.append(c0 + tau * (c1 + tau * (c2 + tau * (c3 + tau * (c4 + tau * c5)))))
+            inner = 4.0 * c4 + tau * 5.0 * c5
+            v.append(c1 + tau * (2.0 * c2 + tau * (3.0 * c3 + tau * inner)))
+            a.append(2.0 * c2 + tau * (6.0 * c3 + tau * (12.0 * c4 + tau * 20.0 * c5)))
+        q[:] = p
+        dq[:] = v
+        ddq[:] = a
 
 
 def _finite(label: str, values, n: int) -> np.ndarray:

@@ -274,7 +274,9 @@ class TdeFuzzyControllerNode(Node):
             self._switched = True
         stamp = msg.header.stamp
         self._stamp = stamp
-        t = _ns(stamp)   # integer ns: float seconds of a wall-clock stamp resolve 2.4e-7 s
+        # Integer ns (float seconds of a wall-clock stamp resolve 2.4e-7 s); _ns() inlined:
+        # rclpy's fields are ints already.
+        t = stamp.sec * NS + stamp.nanosec
         sup = self._sup
         verdict = sup.check(msg.name, msg.position, msg.velocity, msg.effort, t, wall,
                             settings.supervision, settings.period)
