@@ -23,6 +23,25 @@ def test_first_state_is_answered_with_the_seeded_holding_torque(harness):
     assert states[-1].status == ControllerState.STATUS_RUNNING
 
 
+def test_the_state_carries_the_steps_signals_and_torque_parts(harness):
+    node, send, commands, states = harness[:4]
+    assert send(0.0, [0.0, 0.0, 0.0], effort=[0.0, 20.0, 5.0])
+    for k, x in enumerate((0.001, 0.003, 0.004), start=1):
+        assert send(0.002 * k, [x, -x, 0.5 * x])
+        st, core = states[-1], node._core                   # noqa: SLF001
+        expected = {'position_desired': node._q_d, 'velocity_desired': node._dq_d,  # noqa
+                    'acceleration_desired': node._ddq_d, 'position_measured': [x, -x, 0.5 * x],
+                    'position_error': core.e, 'velocity_error': core.de,
+                    'sliding_variable': core.s, 'tde_estimate': core.tde,
+                    'injection': core.injection, 'compensator': core.compensator,
+                    'effort_unsaturated': core.effort_unsaturated, 'effort': commands[-1]}
+        for name, values in expected.items():
+            np.testing.assert_array_equal(getattr(st, name), values, err_msg=name)
+        assert list(st.saturated) == core.saturated.tolist()
+    # Each step's own values, not the last ones written into a shared buffer.
+    assert list(states[-1].position_measured) != list(states[-2].position_measured)
+
+
 def test_reordered_names_are_mapped_by_name(harness):
     node, send, commands, _ = harness[:4]
     assert send(0.0, [0.0, 0.0, 0.0], effort=[1.0, 2.0, 3.0])

@@ -52,6 +52,7 @@ law is never sent (FAULT instead).
 
 from __future__ import annotations
 
+import array
 import math
 import sys
 import threading
@@ -90,6 +91,11 @@ __all__ = ['TdeFuzzyControllerNode', 'main']
 
 #: s of wall time: a repeated stamp is answered again only this long after our last answer.
 REPEAT_GUARD = 0.2
+
+#: The per-joint float fields of ~/state, in the order _publish_state writes them.
+_STATE_FIELDS = ('position_desired', 'velocity_desired', 'acceleration_desired',
+                 'position_measured', 'position_error', 'velocity_error', 'sliding_variable',
+                 'tde_estimate', 'injection', 'compensator', 'effort_unsaturated')
 
 
 class TdeFuzzyControllerNode(Node):
@@ -179,6 +185,13 @@ class TdeFuzzyControllerNode(Node):
         self._last_cmd_wall = -math.inf   # perf_counter time of that publication
         self._state = ControllerState()
         self._state.joint_names = list(config.joints)
+        # The state's per-joint arrays are written in place, as the command (a tenth of the
+        # cost of the field setters on numpy arrays, measured), in _STATE_FIELDS' order.
+        self._state_views = []
+        for name in _STATE_FIELDS:
+            setattr(self._state, name, array.array('d', bytes(8 * n)))
+            self._state_views.append(np.frombuffer(getattr(self._state, name),
+                                                   dtype=np.float64))
         self._watchdog = self._control.create_timer(WATCHDOG_PERIOD, self._on_watchdog)
         self._executor = None
         self._thread = None
@@ -473,17 +486,10 @@ class TdeFuzzyControllerNode(Node):
         st.law = law
         st.status = status
         st.status_reason = reason
-        st.position_desired = self._q_d
-        st.velocity_desired = self._dq_d
-        st.acceleration_desired = self._ddq_d
-        st.position_measured = self._q
-        st.position_error = core.e
-        st.velocity_error = core.de
-        st.sliding_variable = core.s
-        st.tde_estimate = core.tde
-        st.injection = core.injection
-        st.compensator = core.compensator
-        st.effort_unsaturated = core.effort_unsaturated
+        for view, values in zip(self._state_views, (
+                self._q_d, self._dq_d, self._ddq_d, self._q, core.e, core.de, core.s,
+                core.tde, core.injection, core.compensator, core.effort_unsaturated)):
+            view[:] = values
         st.effort = cmd.data if cmd is not None else []
         st.saturated = core.saturated.tolist()
         st.sample_interval = dt
