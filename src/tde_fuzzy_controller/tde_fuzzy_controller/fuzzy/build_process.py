@@ -13,7 +13,7 @@ process and waits on the pipe, which holds nothing; the built table comes back p
 The helper is ``python -m tde_fuzzy_controller.fuzzy.build_process`` with pickles on its
 stdin and stdout (not multiprocessing's spawn, which would import the parent's main
 script again). It starts at the first build (a node that is never retuned starts none),
-and that build waits for it to answer (its start-up, ~0.3 s here), on the pipe: building
+and that build waits for it to answer (its start-up, ~0.2 s here), on the pipe: building
 here instead held the control thread up to 4 ms (measured, ``bench --sections tuning``).
 A helper that does not answer within ``start_timeout``, or dies, is stopped and the build
 is done in the calling thread, so a change never fails because of the helper; a lost

@@ -235,8 +235,9 @@ tde_fuzzy_controller:
     type: bool
     default_value: true
     description: 'Build the table of a changed FIS (5-20 ms of Python) in a helper process,
-      started at the first change, so that the parameter thread does not hold the
-      interpreter the control thread needs; false: in the parameter thread.'
+      so that the parameter thread does not hold the interpreter the control thread needs;
+      the helper starts at the first change, which waits for it (~0.2 s); false: in the
+      parameter thread.'
     read_only: true
   pid:
     p:
