@@ -6,6 +6,8 @@
   <description>Model-free TDE control of robot arms in torque mode: TDC and the TDE-Fuzzy controller with its comparison laws. The controller alone: no simulator, no tooling.</description>
   <maintainer email="dev@tde-fuzzy.example">TDE-Fuzzy developers</maintainer>
   <license>Apache-2.0</license>
+  <!-- core/_step3.c is built against numpy's C headers (setup.py). -->
+  <build_depend>python3-numpy</build_depend>
   <!-- Exactly what the code imports (test_package_xml.py checks it). launch/sim_demo.launch.py
        also starts puma_sim_bridge's simulator: that demo needs it installed, the controller
        does not, so it is no dependency. -->

@@ -15,6 +15,9 @@ without the quiet hold; the 7-joint iiwa (the numpy path); and open-loop streams
 switch the law every 150 steps (cross-fades), at rest and moving, saturating, for 3 and 7
 joints with the quiet hold and anti-windup on and off. A second test compares the two paths
 with each other on random streams, bit for bit (signed zeros included).
+
+The step on floats is tde_fuzzy_controller's C extension where it is built (the node tier,
+against the colcon build: asserted below), its Python code in the unit tier (the sources).
 """
 
 import hashlib
@@ -25,6 +28,7 @@ import pytest
 
 from tde_experiments.in_process import (Command, controller_values, PERIOD_NS,
                                         run_parameters, run_protocol)
+from tde_fuzzy_controller.core import native
 from tde_fuzzy_controller.core.config import ControllerConfig
 from tde_fuzzy_controller.core.joint_trajectory import NS, TrajectoryPoint
 from tde_fuzzy_controller.core.laws import LawSetup, TdeController
@@ -75,9 +79,9 @@ def _digest(*arrays) -> str:
     return h.hexdigest()
 
 
-def _protocol(law, **config):
-    """Return the digest of 8 s of the paper's protocol (run_protocol) with ``config``."""
-    r = run_protocol(law, config=ControllerConfig(law=law, **config), duration=8.0)
+def _protocol(law, duration=8.0, **config):
+    """Return the digest of ``duration`` s of the paper's protocol (run_protocol), ``config``."""
+    r = run_protocol(law, config=ControllerConfig(law=law, **config), duration=duration)
     return _digest(r.q, r.q_true, r.effort, r.s, r.injection, r.compensator,
                    np.array([r.saturated_steps]))
 
@@ -199,6 +203,21 @@ def record() -> None:
     """Print the digest of every case (how EXPECTED was made, with the code before)."""
     for name, digest in CASES.items():
         print(f'    {name!r}: {digest()!r},', file=sys.stdout, flush=True)
+
+
+@pytest.mark.node  # against the colcon build: the runs take the C step
+def test_the_runs_take_the_c_step(monkeypatch):
+    assert native.extension is not None, 'tde_fuzzy_controller.core._step3 is not built'
+    if not native.enabled:   # forced off (native.PURE_PYTHON_ENV)
+        pytest.skip(f'{native.PURE_PYTHON_ENV} is set')
+
+    def python_step(*args):
+        raise AssertionError('the Python step on floats ran')
+    # Runs without a setup change: every step is the C step.
+    monkeypatch.setattr(TdeController, '_step_values', python_step)
+    _protocol('tde_fuzzy', duration=0.5)
+    values = controller_values({'law': 'tde_fuzzy', 'reference': 'hold'})
+    run_parameters(values, 0.5, MOVES[:1])
 
 
 def test_every_case_is_recorded():

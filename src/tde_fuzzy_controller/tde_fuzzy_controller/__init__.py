@@ -11,3 +11,10 @@ Layers, each importing only the ones above it:
 
 The simulator and the experiment tooling are other packages; this one imports neither.
 """
+
+import pkgutil
+
+# The compiled extension (core/native.py) exists only in the colcon install: the package
+# tests, which import these sources with the install on sys.path, find it there. The
+# sources come first, so nothing else is taken from the install.
+__path__ = pkgutil.extend_path(__path__, __name__)

@@ -30,6 +30,7 @@ from typing import Sequence
 
 import numpy as np
 
+from tde_fuzzy_controller.core import native
 from tde_fuzzy_controller.core.compensators import Compensator, make_compensator
 from tde_fuzzy_controller.core.config import BASELINES, ControllerConfig
 from tde_fuzzy_controller.core.rest import AT2_DEADBAND, BreakawayPull, RestConfig
@@ -132,6 +133,9 @@ class TdeController(ControllerOutputs):
         self._at_rest = np.zeros(n, dtype=bool)   # reference at rest at this step
         self._still = np.zeros(n, dtype=bool)
         self._pull = BreakawayPull(n)
+        # The step on floats in C, on the arrays above (native.py); None: the Python code.
+        ext = native.step3()
+        self._native = ext.Step3(self) if ext is not None and self._signals._scalar else None
 
     @property
     def config(self) -> ControllerConfig:
@@ -172,6 +176,11 @@ class TdeController(ControllerOutputs):
             self._fade_elapsed = 0.0
             self._active = setup
         if self._signals._scalar and dt > 0.0:
+            # The C step, but not while a cross-fade runs (rare; the Python step does it).
+            if self._native is not None and self._fade_from is None:
+                effort = self._native.step(setup, q, dt, q_d, dq_d, ddq_d)
+                if effort is not None:   # None: an input is no float64 array of n
+                    return effort
             return self._step_values(setup, q, dt, q_d, dq_d, ddq_d)
         kp = setup.kp
         kd = setup.kd
@@ -205,7 +214,12 @@ class TdeController(ControllerOutputs):
         return self.effort
 
     def _step_values(self, setup: LawSetup, q, dt: float, q_d, dq_d, ddq_d) -> np.ndarray:
-        """Do :meth:`step` on Python floats, ``dt`` > 0: the same operations, per joint."""
+        """
+        Do :meth:`step` on Python floats, ``dt`` > 0: the same operations, per joint.
+
+        The reference of the C step (``_step3.c``), and the step of the fallback, of a
+        cross-fade and of inputs that are not float64 arrays.
+        """
         kp, kd, m_bar, m_bar_k, neg_limits, limits, deadband = setup.values
         dq_d = floats(dq_d)
         ddq_d = floats(ddq_d)

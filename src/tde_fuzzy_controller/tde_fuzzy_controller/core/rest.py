@@ -196,9 +196,14 @@ class BreakawayPull:
             self._spent[:] = spent
         if any(active):
             self._active[:] = active
-            out = np.array(compensator)
-            self._lift(out, np.array(e), dt, rate, cap)
-            compensator[:] = out.tolist()
+            compensator[:] = self.lift_values(compensator, e, dt, rate, cap)
+
+    def lift_values(self, compensator: list, e: list, dt: float, rate: np.ndarray,
+                    cap: np.ndarray) -> list:
+        """Return ``compensator`` raised where ``_active`` (the lift, on new arrays)."""
+        out = np.array(compensator)
+        self._lift(out, np.array(e), dt, rate, cap)
+        return out.tolist()
 
     def _lift(self, compensator: np.ndarray, e: np.ndarray, dt: float, rate: np.ndarray,
               cap: np.ndarray) -> None:

@@ -30,6 +30,8 @@ __all__ = ['ControllerOutputs', 'MeasuredSignals', 'SCALAR_JOINTS', 'clip_ufunc'
 #: pull's lift (np.maximum's signed zeros). Only abs and sign (TDE-TSM) are written on
 #: floats, by np.abs's and np.sign's definitions. tde_experiments' test_bit_identical.py
 #: checks whole runs against the code before the split, and the two paths against each other.
+#: Where it is built, the C extension (native.py, _step3.c) does the TDE controller's step
+#: on floats, the same operations again; the float code here is its reference and fallback.
 SCALAR_JOINTS = 3
 
 
