@@ -21,6 +21,7 @@ against the colcon build: asserted below), its Python code in the unit tier (the
 """
 
 import hashlib
+import os
 import sys
 
 import numpy as np
@@ -208,8 +209,11 @@ def record() -> None:
 @pytest.mark.node  # against the colcon build: the runs take the C step
 def test_the_runs_take_the_c_step(monkeypatch):
     assert native.extension is not None, 'tde_fuzzy_controller.core._step3 is not built'
-    if not native.enabled:   # forced off (native.PURE_PYTHON_ENV)
-        pytest.skip(f'{native.PURE_PYTHON_ENV} is set')
+    if os.environ.get(native.PURE_PYTHON_ENV, '0') not in ('', '0'):
+        # Forced off: no controller takes it.
+        assert not native.enabled and native.step3() is None
+        assert TdeController(ControllerConfig())._native is None     # noqa: SLF001
+        return
 
     def python_step(*args):
         raise AssertionError('the Python step on floats ran')
