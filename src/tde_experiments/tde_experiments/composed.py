@@ -63,7 +63,7 @@ def main(argv: list[str] | None = None) -> int:
                              'events, measured fastest)')
     args = parser.parse_args(ours)
     prefer_synchronous_publication()
-    prefer_short_switch_interval()   # a parameter change holds the loop up 0.2 ms at most
+    prefer_short_switch_interval()   # a parameter change holds the loop up ~0.1 ms at a time
     # rclpy's signal handler would shut the context down before the nodes log their
     # summaries (as in tde_ros_utils.spin.run_node); a flag ends the loop instead.
     rclpy.init(args=['composed'] + ros_args, signal_handler_options=SignalHandlerOptions.NO)

@@ -11,10 +11,13 @@ message.
 A node process has more than one thread (the controller's control path and its parameter
 node, the simulator's real-time pacing and its executor), and in Python only one of them
 runs at a time: a thread that needs the interpreter waits until the holder lets go, at most
-the interpreter's switch interval (5 ms by default). A parameter change (validation and the
-FIS build: ~1.5 ms of Python here, more under load) would hold the control path up for all
-of it; with :data:`SWITCH_INTERVAL` (0.2 ms) the control path waits at most about that long
-and the change is done in slices meanwhile (``bench --sections tuning`` measures both).
+the interpreter's switch interval (5 ms by default). A parameter change (validation,
+rclpy's handling and, for a new FIS, its table from the build process: ~1.2 ms of Python
+here, more under load) would hold the control path up for all of it; with
+:data:`SWITCH_INTERVAL` (0.1 ms) the control path waits about that long per slice and the
+change is done in slices meanwhile (``bench --sections tuning`` measures both: per control
+step during changes, p99 0.31-0.45 ms at 0.1 ms against 0.36-0.73 ms at 0.2 ms, three runs
+each).
 
 The garbage collector holds the interpreter too, for a whole collection: a full one over
 everything a node process imports (rclpy, numpy, PyBullet) took 20.6 ms, and one came
@@ -46,7 +49,7 @@ EXECUTORS = ('events', 'single_threaded')
 
 #: s, the interpreter's switch interval in a node process (Python's default: 0.005);
 #: the environment variable TDE_SWITCH_INTERVAL (s) overrides it.
-SWITCH_INTERVAL = 0.0002
+SWITCH_INTERVAL = 0.0001
 
 
 def prefer_short_switch_interval() -> float:

@@ -203,13 +203,15 @@ def _overlaps(windows: np.ndarray, spans: np.ndarray) -> np.ndarray:
 
 
 def realtime_tuning(processes: str, switch_interval: float | None = None,
-                    duration: float = 6.0, law: str = 'tde_fuzzy', fresh: bool = False) -> dict:
+                    duration: float = 6.0, law: str = 'tde_fuzzy', fresh: bool = False,
+                    controller_params: dict | None = None) -> dict:
     """
     Run real time for ``duration`` s quiet, then ``duration`` s with changes; return gaps.
 
     ``switch_interval`` (s) is given to the node processes (TDE_SWITCH_INTERVAL); None:
-    theirs; ``fresh``: see :func:`zero_set`. Gaps are between the commands received by
-    this process (its own stalls included, the same in both halves).
+    theirs; ``fresh``: see :func:`zero_set`; ``controller_params``: the controller's
+    parameters besides the law (e.g. ``fis_build_process``). Gaps are between the commands
+    received by this process (its own stalls included, the same in both halves).
     """
     from rcl_interfaces.srv import SetParameters
     from rclpy.parameter import Parameter
@@ -220,7 +222,7 @@ def realtime_tuning(processes: str, switch_interval: float | None = None,
     from tde_experiments.harness import ClosedLoop
     env = None if switch_interval is None else {'TDE_SWITCH_INTERVAL': repr(switch_interval)}
     loop = ClosedLoop(law, sim_params={'mode': 'realtime'}, env=env, processes=processes,
-                      node_name='bench_tuning')
+                      node_name='bench_tuning', controller_params=controller_params)
     arrivals: list[float] = []
     running = []
     with loop:
