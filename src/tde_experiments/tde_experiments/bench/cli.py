@@ -173,6 +173,12 @@ def _blocked(b: dict) -> str:
             f'{b["over_0.5ms"]:3d} > 0.5')
 
 
+def _cost(x: dict) -> str:
+    """Return what a change cost the control thread (control_waits), median / p99 / max."""
+    c = x['cost_per_change_ms']
+    return f'{c["median"]:.2f} / {c["p99"]:.2f} / {c["max"]:.2f} ms' if x['changes'] else '-'
+
+
 def _change_ms(x: dict) -> str:
     """Return a change's wall time in the tuning thread, median / max ms, as text."""
     c = x.get('change_wall_ms') or {}
@@ -352,7 +358,8 @@ def main(argv: list[str] | None = None) -> int:
         print('\n[tuning] fis.input.Zero changed every 50 ms')
         print('    in this process, 6 s each: a 500 Hz control thread running the node\'s '
               'step; per step, the time it was blocked (waiting for the interpreter), ms: '
-              'steps during a change | the other steps')
+              'steps during a change | the other steps; a change\'s wall time and its cost '
+              '(its steps\' blocked time beyond the others\' median), median / p99 / max')
         # (switch interval, changes, fresh): repeated values find their FIS built; fresh
         # ones build one per change, as tuning by hand does.
         runs = [(0.005, False, False), (0.005, True, False), (SWITCH_INTERVAL, False, False),
@@ -365,9 +372,14 @@ def main(argv: list[str] | None = None) -> int:
             print(f'    switch {interval * 1e3:>4g} ms, {x["changes"]:3d} changes'
                   f'{f" ({kind} values)" if changes else "":<13}: '
                   f'{_blocked(x["blocked_during_change_ms"])} | '
-                  f'{_blocked(x["blocked_otherwise_ms"])}; a change {_change_ms(x)}')
+                  f'{_blocked(x["blocked_otherwise_ms"])}; a change {_change_ms(x)}, '
+                  f'cost {_cost(x)}')
+            for w, c in x['cost_per_window_ms'].items():
+                print(f'        no change, the same cost of a {w} ms window every 50 ms: '
+                      f'median {c["median"]:.2f}, p99 {c["p99"]:.2f}, max {c["max"]:.2f} ms, '
+                      f'{c["over_0.5ms"]} > 0.5 ms')
         print('    real time over ROS, 6 s without then 6 s with changes: command gaps > 5 ms, '
-              'p99 gap')
+              'p99 gap, the simulator\'s late commands')
         for processes in ('separate', 'composed'):
             for interval, fresh in ((0.005, False), (None, False), (None, True)):
                 x = realtime_tuning(processes, interval, fresh=fresh)
@@ -376,9 +388,9 @@ def main(argv: list[str] | None = None) -> int:
                 q, c = x['quiet'], x['changes']
                 print(f'    {processes:<8} switch {"5 ms" if interval else "nodes":<5}'
                       f'{" new values" if fresh else "":<11}: quiet '
-                      f'{q["over_5ms"]:3d} gaps > 5 ms, p99 {q["p99_ms"]:.2f} ms | '
-                      f'{c["changes"]} changes {c["over_5ms"]:3d} gaps > 5 ms, p99 '
-                      f'{c["p99_ms"]:.2f} ms')
+                      f'{q["over_5ms"]:3d} gaps > 5 ms, p99 {q["p99_ms"]:.2f} ms, '
+                      f'{q["sim_late"]:3d} late | {c["changes"]} changes {c["over_5ms"]:3d} '
+                      f'gaps > 5 ms, p99 {c["p99_ms"]:.2f} ms, {c["sim_late"]:3d} late')
         out['tuning'] = tuning
     if 'tune' in sections:
         from tde_experiments.bench.tune import tune_speedup

@@ -94,7 +94,8 @@ def _ms_figures(seconds_list, over: tuple = (0.2, 0.5, 1.0)) -> dict:
 
 
 def control_waits(interval: float, changes: bool, duration: float = 6.0,
-                  fresh: bool = False, law: str = 'tde_fuzzy') -> dict:
+                  fresh: bool = False, law: str = 'tde_fuzzy',
+                  windows_ms: tuple = (1.3, 10.0)) -> dict:
     """
     Return how long a 500 Hz control thread waited for the interpreter, per step.
 
@@ -111,7 +112,9 @@ def control_waits(interval: float, changes: bool, duration: float = 6.0,
     preempted while it may have held the interpreter.
 
     ``interval`` is the interpreter's switch interval for the run, s (restored after);
-    ``fresh``: see :func:`zero_set`.
+    ``fresh``: see :func:`zero_set`. Without changes, the same cost is taken of windows
+    as long as a change (``windows_ms``: one with a FIS built before, one building it)
+    every 50 ms: what the machine alone costs a change's steps.
     """
     from rclpy.parameter import Parameter
 
@@ -176,8 +179,10 @@ def control_waits(interval: float, changes: bool, duration: float = 6.0,
                 other.close()
     blocked_a = np.array(blocked)
     holder_a = np.array(holder)
-    during = _overlaps(np.array(windows).reshape(-1, 2), np.array(spans).reshape(-1, 2))
+    steps_at = np.array(windows).reshape(-1, 2)
+    during = _overlaps(steps_at, np.array(spans).reshape(-1, 2))
     build_s = [b - a for a, b in spans]
+    base = float(np.median(blocked_a[~during])) if (~during).any() else 0.0
     return {'changes': len(done), 'steps': len(blocked), 'switch_interval_ms': interval * 1e3,
             'duration_s': duration, 'fresh': fresh, 'law': law,
             'blocked_ms': _ms_figures(blocked_a),
@@ -186,12 +191,33 @@ def control_waits(interval: float, changes: bool, duration: float = 6.0,
                                              steps=int(during.sum())),
             'blocked_otherwise_ms': dict(_ms_figures(blocked_a[~during]),
                                          steps=int((~during).sum())),
+            # Per change: its steps' blocked time beyond the other steps' median (the
+            # timer's slack), summed: what the change as a whole cost the control thread.
+            'cost_per_change_ms': _ms_figures(_per_span(steps_at, np.array(spans).reshape(
+                -1, 2), blocked_a - base)),
+            'cost_per_window_ms': {f'{w:g}': _ms_figures(_per_span(
+                steps_at, _windows(steps_at, w * 1e-3), blocked_a - base))
+                for w in (() if changes else windows_ms)},
             'step_end_late_ms': _ms_figures(late),
             # Steps blocked > 0.5 ms while the tuning thread waited >= 0.1 ms for a CPU:
             # the interpreter may have been held by a thread the machine had preempted.
             'over_0.5ms_tuner_preempted': int(((blocked_a > 5e-4) & (holder_a >= 1e-4)).sum()),
             'change_wall_ms': ({'median': float(np.median(build_s) * 1e3),
                                 'max': float(np.max(build_s) * 1e3)} if build_s else {})}
+
+
+def _windows(steps_at: np.ndarray, length: float) -> np.ndarray:
+    """Return spans of ``length`` s every CHANGE_PERIOD from the first step, as changes."""
+    starts = np.arange(steps_at[0, 0] + CHANGE_PERIOD, steps_at[-1, 1] - length, CHANGE_PERIOD)
+    return np.stack((starts, starts + length), axis=1)
+
+
+def _per_span(windows: np.ndarray, spans: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Return for each span the sum of ``values`` over the sorted windows that meet it."""
+    first = np.searchsorted(windows[:, 1], spans[:, 0], side='right')  # ends after its start
+    last = np.searchsorted(windows[:, 0], spans[:, 1], side='left')    # start before its end
+    sums = np.concatenate(([0.0], np.cumsum(values)))
+    return sums[np.maximum(last, first)] - sums[first]
 
 
 def _overlaps(windows: np.ndarray, spans: np.ndarray) -> np.ndarray:
@@ -217,15 +243,21 @@ def realtime_tuning(processes: str, switch_interval: float | None = None,
     from rclpy.parameter import Parameter
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from std_msgs.msg import Float64MultiArray
-    from tde_msgs.msg import ControllerState
+    from tde_msgs.msg import ControllerState, RealtimeTiming
 
     from tde_experiments.harness import ClosedLoop
     env = None if switch_interval is None else {'TDE_SWITCH_INTERVAL': repr(switch_interval)}
-    loop = ClosedLoop(law, sim_params={'mode': 'realtime'}, env=env, processes=processes,
-                      node_name='bench_tuning', controller_params=controller_params)
+    # The simulator's counts every 0.25 s: late commands per half to within a window.
+    loop = ClosedLoop(law, sim_params={'mode': 'realtime', 'timing_period': 0.25}, env=env,
+                      processes=processes, node_name='bench_tuning',
+                      controller_params=controller_params)
     arrivals: list[float] = []
     running = []
+    counts: list[tuple[float, int, int]] = []   # arrival, late, overruns (cumulative)
     with loop:
+        timing = loop.node.create_subscription(
+            RealtimeTiming, '/puma_sim/timing',
+            lambda msg: counts.append((time.perf_counter(), msg.late, msg.overruns)), 10)
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         cmd = loop.node.create_subscription(
             Float64MultiArray, '/effort_controller/commands',
@@ -261,6 +293,8 @@ def realtime_tuning(processes: str, switch_interval: float | None = None,
         end = time.monotonic() + 30.0
         while not all(f.done() for f in futures) and time.monotonic() < end:
             loop.spin_once(0.05)
+        loop.spin_until(lambda: counts and counts[-1][0] > marks[2], 5.0, 'the last timing')
+        loop.node.destroy_subscription(timing)
     accepted = sum(1 for f in futures if f.done() and f.result() and
                    f.result().results[0].successful)
     t = np.array(arrivals)
@@ -270,5 +304,10 @@ def realtime_tuning(processes: str, switch_interval: float | None = None,
         inside = t[(t >= a) & (t < b)]
         out[key] = _gap_figures(np.diff(inside), n)
         out[key]['command_rate_hz'] = float(inside.size / (b - a))
+        # The simulator's late commands and overruns between the first counts after a and b.
+        first = next(c for c in counts if c[0] >= a)
+        last = next(c for c in counts if c[0] >= b)
+        out[key]['sim_late'] = int(last[1] - first[1])
+        out[key]['sim_overruns'] = int(last[2] - first[2])
     out['changes_sent'] = len(futures)
     return out
