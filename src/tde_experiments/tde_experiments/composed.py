@@ -15,8 +15,8 @@ Threads: the simulator and the controller's control path share one executor in t
 thread (``--executor``, default ``events``: the fastest measured, README Performance), so
 a state published by the simulator is answered by the controller's callback in the same
 thread, without a hand-off; the controller's parameter node (its parameter services, the
-FIS builds, ``~/reset``) spins in a thread of its own, as in its own process. In real time
-the simulator's pacing thread runs as in its own process. ``multi_threaded``: one
+FIS builds, ``~/reset``) spins in a thread of its own on an EventsExecutor, as in its
+own process. In real time the simulator's pacing thread runs as in its own process. ``multi_threaded``: one
 MultiThreadedExecutor spins all three nodes (measured, not the default).
 
 Lives in tde_experiments, the only package that may import both nodes (README Layout).
@@ -30,8 +30,7 @@ import sys
 import threading
 
 import rclpy
-from rclpy.executors import (ExternalShutdownException, MultiThreadedExecutor,
-                             SingleThreadedExecutor)
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 from tde_ros_utils.spin import (freeze_start_up_objects, make_executor,
                                 prefer_short_switch_interval, prefer_synchronous_publication)
@@ -63,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
                              'events, measured fastest)')
     args = parser.parse_args(ours)
     prefer_synchronous_publication()
-    prefer_short_switch_interval()   # a parameter change holds the loop up ~0.1 ms at a time
+    prefer_short_switch_interval()   # a parameter change holds the loop up ~0.2 ms at a time
     # rclpy's signal handler would shut the context down before the nodes log their
     # summaries (as in tde_ros_utils.spin.run_node); a flag ends the loop instead.
     rclpy.init(args=['composed'] + ros_args, signal_handler_options=SignalHandlerOptions.NO)
@@ -83,8 +82,9 @@ def main(argv: list[str] | None = None) -> int:
             hot.add_node(controller)
         else:
             hot = make_executor(args.executor, context)
-            # The parameter node apart, as in the controller's own process.
-            parameters = SingleThreadedExecutor(context=context)
+            # The parameter node apart, as in the controller's own process (and, as there,
+            # on the EventsExecutor: fewer late commands while parameters change).
+            parameters = make_executor('events', context)
             parameters.add_node(controller)
             executors.append(parameters)
 

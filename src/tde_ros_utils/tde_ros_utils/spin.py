@@ -14,10 +14,12 @@ runs at a time: a thread that needs the interpreter waits until the holder lets 
 the interpreter's switch interval (5 ms by default). A parameter change (validation,
 rclpy's handling and, for a new FIS, its table from the build process: ~1.2 ms of Python
 here, more under load) would hold the control path up for all of it; with
-:data:`SWITCH_INTERVAL` (0.1 ms) the control path waits about that long per slice and the
-change is done in slices meanwhile (``bench --sections tuning`` measures both: per control
-step during changes, p99 0.31-0.45 ms at 0.1 ms against 0.36-0.73 ms at 0.2 ms, three runs
-each).
+:data:`SWITCH_INTERVAL` (0.2 ms) the control path waits about that long per slice and the
+change is done in slices meanwhile (``bench --sections tuning`` measures both). 0.1 ms
+shortened the wait of a lone control step in process (p99 0.31-0.45 against 0.36-0.73 ms
+during changes, three runs each), but over ROS in real time, where a step takes the
+interpreter several times, it gave more late commands while parameters changed (three
+runs each, separate processes and composed), so the nodes keep 0.2 ms.
 
 The garbage collector holds the interpreter too, for a whole collection: a full one over
 everything a node process imports (rclpy, numpy, PyBullet) took 20.6 ms, and one came
@@ -49,7 +51,7 @@ EXECUTORS = ('events', 'single_threaded')
 
 #: s, the interpreter's switch interval in a node process (Python's default: 0.005);
 #: the environment variable TDE_SWITCH_INTERVAL (s) overrides it.
-SWITCH_INTERVAL = 0.0001
+SWITCH_INTERVAL = 0.0002
 
 
 def prefer_short_switch_interval() -> float:

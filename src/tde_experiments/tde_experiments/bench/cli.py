@@ -33,7 +33,7 @@ choices
     executor of the composed process (events, single_threaded, multi_threaded).
 tuning
     Live tuning against the loop: a ``fis.input.Zero`` change every 50 ms, for the
-    interpreter's default switch interval (5 ms) and the nodes' own (0.1 ms): in this
+    interpreter's default switch interval (5 ms) and the nodes' own (0.2 ms): in this
     process, how long a 500 Hz control thread running the node's step was blocked waiting
     for the interpreter, in the steps during a change and in the others; in real time
     over ROS (separate and composed), the gaps between commands for 6 s without changes

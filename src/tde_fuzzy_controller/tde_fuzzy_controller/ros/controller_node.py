@@ -504,7 +504,9 @@ class TdeFuzzyControllerNode(Node):
 def main(args=None) -> int:
     """Run the controller node until shut down; return the exit code."""
     # The parameter node is spun here; the control path has its own executor and thread.
-    return run_node(TdeFuzzyControllerNode, 'tde_fuzzy_controller', 'single_threaded', args)
+    # The EventsExecutor: a parameter change over the service then costs the control path
+    # less interpreter time (fewer late commands in real time, README Live tuning).
+    return run_node(TdeFuzzyControllerNode, 'tde_fuzzy_controller', 'events', args)
 
 
 if __name__ == '__main__':
