@@ -16,8 +16,9 @@ thread (``--executor``, default ``events``: the fastest measured, README Perform
 a state published by the simulator is answered by the controller's callback in the same
 thread, without a hand-off; the controller's parameter node (its parameter services, the
 FIS builds, ``~/reset``) spins in a thread of its own on an EventsExecutor, as in its
-own process. In real time the simulator's pacing thread runs as in its own process. ``multi_threaded``: one
-MultiThreadedExecutor spins all three nodes (measured, not the default).
+own process. In real time the simulator's pacing thread runs as in its own process.
+``multi_threaded``: one MultiThreadedExecutor spins all three nodes (measured, not the
+default).
 
 Lives in tde_experiments, the only package that may import both nodes (README Layout).
 """
