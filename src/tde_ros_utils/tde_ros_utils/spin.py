@@ -43,9 +43,8 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 __all__ = ['EXECUTORS', 'SWITCH_INTERVAL', 'check_executor', 'freeze_start_up_objects',
-           'make_executor',
-           'prefer_short_switch_interval', 'prefer_synchronous_publication', 'run_node',
-           'spin']
+           'make_executor', 'prefer_short_switch_interval', 'prefer_synchronous_publication',
+           'run_node', 'spin']
 
 EXECUTORS = ('events', 'single_threaded')
 

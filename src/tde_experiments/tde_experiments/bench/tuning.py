@@ -141,6 +141,7 @@ def control_waits(interval: float, changes: bool, duration: float = 6.0,
                 done.append(i)
         tuner = threading.Thread(target=tune, name='tuner', daemon=True)
         own = _RunDelay()
+        other = None   # the tuning thread's, once it runs
         freeze_start_up_objects()   # as a node process does once its nodes are built
         try:
             sys.setswitchinterval(interval)
@@ -175,12 +176,13 @@ def control_waits(interval: float, changes: bool, duration: float = 6.0,
             sys.setswitchinterval(previous)
             gc.unfreeze()
             own.close()
-            if changes and other is not None:
+            if other is not None:
                 other.close()
     blocked_a = np.array(blocked)
     holder_a = np.array(holder)
     steps_at = np.array(windows).reshape(-1, 2)
-    during = _overlaps(steps_at, np.array(spans).reshape(-1, 2))
+    spans_at = np.array(spans).reshape(-1, 2)
+    during = _overlaps(steps_at, spans_at)
     build_s = [b - a for a, b in spans]
     base = float(np.median(blocked_a[~during])) if (~during).any() else 0.0
     return {'changes': len(done), 'steps': len(blocked), 'switch_interval_ms': interval * 1e3,
@@ -193,8 +195,7 @@ def control_waits(interval: float, changes: bool, duration: float = 6.0,
                                          steps=int((~during).sum())),
             # Per change: its steps' blocked time beyond the other steps' median (the
             # timer's slack), summed: what the change as a whole cost the control thread.
-            'cost_per_change_ms': _ms_figures(_per_span(steps_at, np.array(spans).reshape(
-                -1, 2), blocked_a - base)),
+            'cost_per_change_ms': _ms_figures(_per_span(steps_at, spans_at, blocked_a - base)),
             'cost_per_window_ms': {f'{w:g}': _ms_figures(_per_span(
                 steps_at, _windows(steps_at, w * 1e-3), blocked_a - base))
                 for w in (() if changes else windows_ms)},

@@ -227,12 +227,12 @@ class JointTrajectory:
     def __init__(self, start_ns: int, knots_ns: np.ndarray, coefficients: np.ndarray,
                  final: np.ndarray, before: 'JointTrajectory | None' = None):
         self.start_ns = int(start_ns)
-        self._knots_ns = knots_ns            # (m + 1,) ns from start_ns, knots_ns[0] = 0
+        # (m + 1,) ns from start_ns, knots_ns[0] = 0, as ints (sample() bisects them)
+        self._knots = [int(x) for x in knots_ns.tolist()]
         self._coefficients = coefficients    # (m, 6, n)
         self._final = final                  # (n,) the held last position
-        # What sample() reads: the knots as ints; for up to SCALAR_JOINTS joints the
-        # coefficients per segment and joint as floats, (m, n, 6).
-        self._knots = [int(x) for x in knots_ns.tolist()]
+        # For up to SCALAR_JOINTS joints, what sample() reads: the coefficients per segment
+        # and joint as floats, (m, n, 6).
         self._segments = len(coefficients)
         self._segments_values = coefficients.transpose(0, 2, 1).tolist() if \
             final.size <= SCALAR_JOINTS else None

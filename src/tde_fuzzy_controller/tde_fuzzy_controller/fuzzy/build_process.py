@@ -89,13 +89,10 @@ class FisBuildProcess:
         with self._lock:
             if self._process is None:
                 return False
-            if not self._ready and self._recv.poll(timeout):
-                try:
-                    self._recv.recv()             # the answer to the first request
-                except (EOFError, OSError):
-                    return False
-                self._ready = True
-            return self._ready
+            try:
+                return self._started(timeout)
+            except (EOFError, OSError):
+                return False
 
     def build(self, config: FisConfig) -> None:
         """
@@ -155,14 +152,18 @@ class FisBuildProcess:
         # Ready once it answers a first request (its imports are done by then).
         self._send.send(FisConfig.paper())
 
+    def _started(self, timeout: float) -> bool:
+        """Take the answer to the first request if it comes within ``timeout`` s (lock held)."""
+        if not self._ready and self._recv.poll(timeout):
+            self._recv.recv()                     # its imports are done
+            self._ready = True
+        return self._ready
+
     def _remote(self, config: FisConfig) -> bool:
         """Build in the helper; False if it did not answer (the caller stops it)."""
         try:
-            if not self._ready:
-                if not self._recv.poll(self._start_timeout):
-                    raise TimeoutError
-                self._recv.recv()                 # the answer to the first request
-                self._ready = True
+            if not self._started(self._start_timeout):
+                raise TimeoutError
             self._send.send(config)
             if not self._recv.poll(self._timeout):
                 raise TimeoutError
